@@ -1,0 +1,45 @@
+# Cascade crack in a chain of beads: YADE plugin, fast engine, sweeps, figures, reports.
+# Every Python here runs on the system interpreter YADE uses (Debian packages only).
+PY      := /usr/bin/python3
+YADE    := yade
+SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+APT_PKGS := yade python3-numpy python3-scipy python3-pandas python3-matplotlib \
+            python3-pytest python3-numba python3-hypothesis python3-tqdm \
+            python3-distributed python3-dask chromium ffmpeg
+
+# one chain:  make chain ENGINE=yade|fast N=32 ALPHA=1.5 OUT=runs/x ARGS="--theta-deg 20"
+ENGINE ?= fast
+N      ?= 32
+ALPHA  ?= 1.5
+OUT    ?=
+ARGS   ?=
+CHAIN_ARGS = --n $(N) --alpha $(ALPHA) $(if $(OUT),--out $(OUT)) $(ARGS)
+
+.PHONY: help deps test run chain
+
+help:  ## this list
+	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
+
+deps:  ## install YADE and the python3-... packages (apt-get update first; quick if present)
+	@missing=$$(for p in $(APT_PKGS); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null \
+	  | grep -q '^install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:" $$missing; \
+	  $(SUDO) apt-get update -q && \
+	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q --no-install-recommends $$missing; \
+	else echo "deps: all installed"; fi
+
+test: deps  ## run the test suite (pytest on /usr/bin/python3; no tests = failure)
+	$(PY) -m pytest -q -p no:cacheprovider tests
+
+run: deps  ## the default chain in YADE: n = 32, alpha = 1.5, output in runs/, with a picture
+	$(YADE) -n -x yade-scripts/chain.py --n 32 --alpha 1.5 --picture $(ARGS)
+
+chain: deps  ## one chain on ENGINE=yade|fast with N, ALPHA, OUT and ARGS="--option value ..."
+ifeq ($(ENGINE),yade)
+	$(YADE) -n -x yade-scripts/chain.py $(CHAIN_ARGS)
+else ifeq ($(ENGINE),fast)
+	$(PY) fast-engine/chain_fast.py $(CHAIN_ARGS)
+else
+	@echo "error: ENGINE: unknown engine '$(ENGINE)' (valid: yade, fast)" >&2; exit 2
+endif

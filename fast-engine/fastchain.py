@@ -1,0 +1,209 @@
+"""The fast engine: the chain of SPEC.md integrated by one numba-compiled loop.
+
+Same model and the same arithmetic, in the same order, as the YADE plugin
+(yade-scripts/bridge_engine.py) driven by YADE's NewtonIntegrator:
+
+    forces at x(t_k), t_k = k dt, with v(t_k - dt/2):
+      S = (x[i+1] - x[i]) - 2R; guards; capillary force (contact-laws);
+      F(0) taken at k = 0; rupture (S > S_r, time interpolated in the step);
+      re-forming; front for every eps; contact events; clipped Hertz force;
+      net force f_j = F_j - F_{j-1}; snapshot; end test
+    then leapfrog as YADE does it: v += dt * (f / m); x += v * dt
+
+The force laws are the numpy functions of contact-laws/ compiled by numba
+(capillary.separated_kernel, hertz.contact_kernel), so there is one source
+of truth. Many chains are integrated in one call (a batch); events and
+snapshots go to fixed-size buffers that the Python side flushes to disk
+between calls, so memory stays O(n) however long the run.
+"""
+import numba
+import numpy as np
+
+import capillary
+import hertz
+
+cap_force = numba.njit(cache=True)(capillary.separated_kernel)
+contact_force = numba.njit(cache=True)(hertz.contact_kernel)
+
+# chain status
+RUNNING, COLLAPSED, TIME_LIMIT, NONFINITE, OVERLAP = range(5)
+# event kinds, in the order of runio.EVENT_KINDS
+CUT, RUPTURE, FRONT, CONTACT_START, CONTACT_END, REFORM = range(6)
+# per-chain float parameters (columns of `fpar`)
+F_DT, F_TWO_R, F_S_R, F_CONTACT, F_MASS, F_RHO, F_DAMP, F_T_MAX, F_OVERLAP = range(9)
+N_FPAR = 9
+# per-chain int parameters (columns of `ipar`)
+I_LAW, I_TWO_SIDED, I_REFORM, I_SNAP_EVERY = range(4)
+N_IPAR = 4
+
+
+@numba.njit(cache=True)
+def _event(ev_i, ev_f, count, chain, step, kind, bridge, eps_index, t, xl, xr):
+    ev_i[count, 0] = chain
+    ev_i[count, 1] = step
+    ev_i[count, 2] = kind
+    ev_i[count, 3] = bridge
+    ev_i[count, 4] = eps_index
+    ev_f[count, 0] = t
+    ev_f[count, 1] = xl
+    ev_f[count, 2] = xr
+    return count + 1
+
+
+@numba.njit(cache=True)
+def advance(s_off, b_off, fpar, ipar, coeffs, tables, eps,
+            x, v, intact, contact, s_prev, f0, reached, front_t, rupture_t,
+            step, status, n_reformed, work_s, work_f,
+            ev_i, ev_f, snap_i, snap_f, snap_x, snap_v, max_steps):
+    """Advance every running chain of the batch by up to `max_steps` steps.
+
+    Returns (events written, snapshots written, sphere rows written). It
+    returns early, with every state consistent, when a buffer could
+    overflow in the next step; call again to continue.
+    """
+    n_eps = eps.size
+    n_ev = 0
+    n_snap = 0
+    n_rows = 0
+    for c in range(s_off.size - 1):
+        if status[c] != RUNNING:
+            continue
+        s0 = s_off[c]
+        b0 = b_off[c]
+        n = s_off[c + 1] - s0
+        nb = n - 1
+        dt = fpar[c, F_DT]
+        two_r = fpar[c, F_TWO_R]
+        s_r = fpar[c, F_S_R]
+        f_contact = fpar[c, F_CONTACT]
+        mass = fpar[c, F_MASS]
+        rho = fpar[c, F_RHO]
+        damp = fpar[c, F_DAMP]
+        t_max = fpar[c, F_T_MAX]
+        overlap_limit = fpar[c, F_OVERLAP]
+        law = ipar[c, I_LAW]
+        two_sided = ipar[c, I_TWO_SIDED] != 0
+        reform = ipar[c, I_REFORM] != 0
+        snap_every = ipar[c, I_SNAP_EVERY]
+        cc = coeffs[c]
+        table = tables[c]
+        S = work_s[:nb]
+        force = work_f[:nb]
+        for _ in range(max_steps):
+            if (n_ev + nb * (n_eps + 4) > ev_i.shape[0] or n_snap + 2 > snap_i.shape[0]
+                    or n_rows + 2 * n > snap_x.size):
+                return n_ev, n_snap, n_rows
+            k = step[c]
+            t = k * dt
+            bad = False
+            for i in range(nb):
+                S[i] = x[s0 + i + 1] - x[s0 + i] - two_r
+                if not np.isfinite(S[i]):
+                    status[c] = NONFINITE
+                    bad = True
+                elif -S[i] > overlap_limit:
+                    status[c] = OVERLAP
+                    bad = True
+            if bad:
+                break
+            if k == 0:
+                for i in range(nb):
+                    if not intact[b0 + i]:
+                        n_ev = _event(ev_i, ev_f, n_ev, c, k, CUT, i, -1, 0.0,
+                                      x[s0 + i], x[s0 + i + 1])
+                    s_prev[b0 + i] = S[i]
+            all_reached = True
+            for i in range(nb):
+                bi = b0 + i
+                if S[i] > 0:
+                    fc = cap_force(S[i], law, cc, table)
+                else:
+                    fc = f_contact
+                if k == 0:
+                    f0[bi] = fc
+                if intact[bi] and S[i] > s_r:
+                    if k > 0:
+                        frac = (s_r - s_prev[bi]) / (S[i] - s_prev[bi])
+                        rupture_t[bi] = (k - 1 + frac) * dt
+                    else:
+                        rupture_t[bi] = 0.0
+                    intact[bi] = False
+                    n_ev = _event(ev_i, ev_f, n_ev, c, k, RUPTURE, i, -1, rupture_t[bi],
+                                  x[s0 + i], x[s0 + i + 1])
+                force[i] = fc
+            if reform:
+                for i in range(nb):
+                    bi = b0 + i
+                    if not intact[bi] and S[i] <= 0:
+                        intact[bi] = True
+                        n_reformed[c] += 1
+                        n_ev = _event(ev_i, ev_f, n_ev, c, k, REFORM, i, -1, t,
+                                      x[s0 + i], x[s0 + i + 1])
+            for i in range(nb):
+                if not intact[b0 + i]:
+                    force[i] = 0.0
+                if not reached[n_eps - 1, b0 + i]:
+                    all_reached = False
+            if not all_reached:
+                for e in range(n_eps):
+                    for i in range(nb):
+                        bi = b0 + i
+                        if reached[e, bi]:
+                            continue
+                        ratio = force[i] / f0[bi]
+                        dev = abs(ratio - 1.0) if two_sided else abs(ratio) - 1.0
+                        if dev > eps[e]:
+                            reached[e, bi] = True
+                            front_t[e, bi] = t
+                            n_ev = _event(ev_i, ev_f, n_ev, c, k, FRONT, i, e, t,
+                                          x[s0 + i], x[s0 + i + 1])
+            for i in range(nb):
+                bi = b0 + i
+                touching = S[i] <= 0
+                if touching != contact[bi]:
+                    contact[bi] = touching
+                    n_ev = _event(ev_i, ev_f, n_ev, c, k,
+                                  CONTACT_START if touching else CONTACT_END, i, -1, t,
+                                  x[s0 + i], x[s0 + i + 1])
+            for i in range(nb):
+                if S[i] <= 0:
+                    xi_dot = -(v[s0 + i + 1] - v[s0 + i])
+                    force[i] = force[i] + contact_force(-S[i], xi_dot, rho, damp)
+            if k % snap_every == 0:
+                snap_i[n_snap, 0] = c
+                snap_i[n_snap, 1] = k
+                snap_i[n_snap, 2] = n_rows
+                snap_f[n_snap] = t
+                n_snap += 1
+                for j in range(n):
+                    snap_x[n_rows + j] = x[s0 + j]
+                    snap_v[n_rows + j] = v[s0 + j]
+                n_rows += n
+            finished = True
+            for i in range(nb):
+                if intact[b0 + i] and S[i] > 0:
+                    finished = False
+                    break
+            if finished or t >= t_max:
+                status[c] = COLLAPSED if finished else TIME_LIMIT
+                if k % snap_every != 0:
+                    snap_i[n_snap, 0] = c
+                    snap_i[n_snap, 1] = k
+                    snap_i[n_snap, 2] = n_rows
+                    snap_f[n_snap] = t
+                    n_snap += 1
+                    for j in range(n):
+                        snap_x[n_rows + j] = x[s0 + j]
+                        snap_v[n_rows + j] = v[s0 + j]
+                    n_rows += n
+                break
+            # NewtonIntegrator: interior spheres only (the ends are fixed)
+            for j in range(1, n - 1):
+                f = force[j] - force[j - 1]
+                if f != 0.0:
+                    v[s0 + j] = v[s0 + j] + dt * (f / mass)
+                x[s0 + j] = x[s0 + j] + v[s0 + j] * dt
+            for i in range(nb):
+                s_prev[b0 + i] = S[i]
+            step[c] = k + 1
+    return n_ev, n_snap, n_rows

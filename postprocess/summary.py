@@ -1,0 +1,160 @@
+"""The outcome of a run and its summary.json (schema: runio.SUMMARY_SCHEMA_VERSION).
+
+Both engines fill a `RunResult`; `build_summary` turns it into the summary
+dict, so the schema has one definition.
+"""
+import datetime
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+import fragments
+import runio
+
+# Fields that differ between two runs of the same inputs on the same code.
+NONDETERMINISTIC_FIELDS = ("wall_time_s", "created", "versions", "files")
+LONG_CHAIN = 64
+
+
+@dataclass
+class RunResult:
+    """State of a finished run (0-based arrays; bridge k joins spheres k, k+1)."""
+    steps: int
+    t_end: float            # s
+    ended_by: str           # "collapsed" or "time_limit"
+    intact: np.ndarray      # (n-1,) bool
+    x: np.ndarray           # (n,) m
+    v: np.ndarray           # (n,) m/s
+    rupture_t: np.ndarray   # (n-1,) s, first rupture time, NaN if never broken
+    front_t: np.ndarray     # (n_eps, n-1) s, front arrival, NaN if never reached
+    n_reformed: int
+    wall_time_s: float
+
+
+def _finite_or_none(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def front_velocities(front_t_last, length, eps):
+    """{eps string: L / t_{n-1}} (m/s; None if the front never reached bridge n-1)."""
+    out = {}
+    for e, t in zip(eps, front_t_last):
+        out[f"{e:g}"] = length / t if math.isfinite(t) and t > 0 else None
+    return out
+
+
+def build_summary(params, derived, engine, result, versions, params_hash):
+    """The summary.json dict of a run."""
+    eps = list(params.front_eps)
+    by_eps = front_velocities(result.front_t[:, -1], derived.length, eps)
+    order = np.argsort(result.rupture_t, kind="stable")
+    ruptures = [[int(k) + 1, float(result.rupture_t[k])] for k in order
+                if math.isfinite(result.rupture_t[k])]
+    notes = []
+    if params.reform_bridges:
+        notes.append("bridges re-form when their spheres touch (--reform-bridges)")
+    if derived.extrapolated:
+        notes.append("Bagheri law extrapolated outside its fit domain")
+    if params.noise > 0:
+        notes.append(f"random initial displacements of amplitude {params.noise:g} m, "
+                     f"seed {params.seed}")
+    if params.n > LONG_CHAIN:
+        notes.append(f"long chain (n > {LONG_CHAIN}): the uniform chain is an unstable "
+                     "equilibrium, any noise may break it before the front arrives "
+                     "(SPEC.md section 10)")
+    if result.ended_by == "time_limit":
+        notes.append(f"stopped at the time limit t_max = {params.t_max:g} s before the "
+                     "chain had collapsed")
+    return {
+        "schema_version": runio.SUMMARY_SCHEMA_VERSION,
+        "engine": engine,
+        "params_hash": params_hash,
+        "n": params.n,
+        "alpha": derived.alpha,
+        "alpha_requested": params.alpha,
+        "S0": derived.S0,
+        "S_r": derived.S_r,
+        "spacing": derived.spacing,
+        "length": derived.length,
+        "F0": derived.F0,
+        "contact_force": derived.contact_force,
+        "dt": derived.dt,
+        "dt_auto": derived.dt_auto,
+        "t_contact": derived.t_contact,
+        "v_ref": derived.v_ref,
+        "steps": int(result.steps),
+        "t_end": float(result.t_end),
+        "ended_by": result.ended_by,
+        "n_broken": int(np.count_nonzero(~result.intact)),
+        "broken_fraction": fragments.broken_fraction(result.intact),
+        "fragment_lengths": fragments.fragment_lengths(result.intact),
+        "n_fragments": len(fragments.fragment_lengths(result.intact)),
+        "first_fragment_length": fragments.first_fragment_length(result.intact),
+        "front_velocity": by_eps[f"{eps[0]:g}"],
+        "front_eps_default": eps[0],
+        "front_criterion": params.front_criterion,
+        "front_velocity_by_eps": by_eps,
+        "front_time_by_eps": {f"{e:g}": _finite_or_none(t)
+                              for e, t in zip(eps, result.front_t[:, -1])},
+        "ruptures": ruptures,
+        "n_reformed": int(result.n_reformed),
+        "capillary": params.capillary,
+        "rupture": params.rupture,
+        "reform_bridges": params.reform_bridges,
+        "extrapolated": derived.extrapolated,
+        "notes": notes,
+        "wall_time_s": float(result.wall_time_s),
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "versions": versions,
+        "params": params.to_dict(),
+    }
+
+
+def deterministic_part(summary):
+    """The summary without the fields that legitimately change from run to run."""
+    return {k: v for k, v in summary.items() if k not in NONDETERMINISTIC_FIELDS}
+
+
+def default_out(params, engine):
+    """Default run directory: runs/<engine>-n<N>-a<alpha>-<hash of all inputs>."""
+    return runio.ROOT / "runs" / runio.run_name(params.to_dict(), engine)
+
+
+def finalize(writer, params, derived, engine, result, versions, picture=False):
+    """Write final.csv, summary.json (and final.png), commit the run directory.
+
+    Returns the summary dict.
+    """
+    summary = build_summary(params, derived, engine, result, versions,
+                            runio.params_hash(params.to_dict(), engine))
+    frag = fragments.fragment_ids(result.intact)
+    if picture:
+        import figures_run
+        figures_run.plot_final(result.x, frag, params.radius, writer.tmp / "final.png",
+                               f"n = {params.n}, α = {derived.alpha:.4g}: "
+                               f"{summary['n_fragments']} fragments, {engine} engine")
+    writer.commit(summary, result.x, result.v, frag)
+    return summary
+
+
+def describe(s, out_dir=None):
+    """A short human summary of a run (several lines)."""
+    v = s["front_velocity"]
+    lines = [
+        f"chain n = {s['n']}, alpha = {s['alpha']:.6g} (requested {s['alpha_requested']:g}), "
+        f"{s['capillary']} law, {s['rupture']} rupture, {s['engine']} engine",
+        f"ended: {s['ended_by']} at t = {s['t_end']:.4g} s after {s['steps']} steps "
+        f"(dt = {s['dt']:.4g} s{', auto' if s['dt_auto'] else ''})",
+        f"fragments ({s['n_fragments']}): " + " ".join(map(str, s["fragment_lengths"])),
+        f"broken fraction: {s['broken_fraction']:.4g} ({s['n_broken']} of {s['n'] - 1} bridges);"
+        f" first fragment: {s['first_fragment_length']} spheres",
+        "front velocity: " + (f"{v:.5g} m/s" if v is not None else "not reached")
+        + f" (eps = {s['front_eps_default']:g}, {s['front_criterion']})",
+        f"wall time: {s['wall_time_s']:.3g} s",
+    ]
+    lines += [f"note: {n}" for n in s["notes"]]
+    if out_dir is not None:
+        lines.append(f"output: {out_dir}")
+    return "\n".join(lines)

@@ -1,0 +1,47 @@
+"""Shared test setup: import paths and helpers that run YADE and the commands."""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+for sub in ("contact-laws", "postprocess", "fast-engine", "yade-scripts", "sweeps"):
+    if str(ROOT / sub) not in sys.path:
+        sys.path.insert(0, str(ROOT / sub))
+
+PY = "/usr/bin/python3"
+CHECKS = ROOT / "tests" / "yade_checks"
+RESULT_MARK = "RESULT-JSON:"
+
+
+def run_cmd(args, timeout=600, env=None, cwd=ROOT):
+    """Run a command, return CompletedProcess (text)."""
+    return subprocess.run(args, capture_output=True, text=True, timeout=timeout,
+                          env={**os.environ, **(env or {})}, cwd=cwd)
+
+
+def yade_json(script, *args, timeout=600):
+    """Run tests/yade_checks/<script> in batch YADE; return the JSON it prints."""
+    proc = run_cmd(["yade", "-n", "-x", str(CHECKS / script), *map(str, args)], timeout)
+    for line in proc.stdout.splitlines():
+        if line.startswith(RESULT_MARK):
+            return json.loads(line[len(RESULT_MARK):])
+    raise AssertionError(f"{script} printed no result (exit {proc.returncode}):\n"
+                         f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+
+
+def chain_yade(*args, timeout=600):
+    return run_cmd(["yade", "-n", "-x", str(ROOT / "yade-scripts" / "chain.py"), *map(str, args)],
+                   timeout)
+
+
+def chain_fast(*args, timeout=600):
+    return run_cmd([PY, str(ROOT / "fast-engine" / "chain_fast.py"), *map(str, args)], timeout)
+
+
+@pytest.fixture(scope="session")
+def root():
+    return ROOT
