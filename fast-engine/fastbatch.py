@@ -88,7 +88,6 @@ def run_batch(jobs, progress=None, chunk_steps=CHUNK_STEPS):
     v = np.zeros_like(x)
     contact = np.zeros(nb_all, dtype=np.bool_)
     s_prev, f0, rupture_t = np.zeros(nb_all), np.zeros(nb_all), np.full(nb_all, np.nan)
-    rupture_t[~intact] = 0.0
     reached = np.zeros((eps.size, nb_all), dtype=np.bool_)
     front_t = np.full((eps.size, nb_all), np.nan)
     step = np.zeros(nc, dtype=np.int64)

@@ -49,7 +49,6 @@ class BridgeEngine:
         self.reached = np.zeros((self.eps.size, n - 1), dtype=bool)
         self.front_t = np.full((self.eps.size, n - 1), np.nan)
         self.rupture_t = np.full(n - 1, np.nan)
-        self.rupture_t[~self.intact] = 0.0
         self.two_sided = params.front_criterion == "two-sided"
         self.two_r = 2.0 * params.radius
         self.overlap_limit = parameters.OVERLAP_LIMIT * params.radius
@@ -177,12 +176,16 @@ class BridgeEngine:
 
         if self.writer is not None and k % self.snapshot_every == 0:
             self.writer.snapshot(k, t, x, self._velocities())
-        finished = not np.any(S[self.intact] > 0)
+        finished = self.collapsed(S)
         if finished or t >= self.p.t_max:
             self.final_x, self.final_v = x, self._velocities()
             if self.writer is not None and k % self.snapshot_every:
                 self.writer.snapshot(k, t, x, self.final_v)
             self._stop(k, "collapsed" if finished else "time_limit")
+
+    def collapsed(self, S):
+        """The end of SPEC.md section 7: no intact bridge is stretched (S > 0)."""
+        return not np.any(S[self.intact] > 0)
 
     def result(self):
         """RunResult of a finished run (NumericalError if it stopped on a guard)."""

@@ -12,6 +12,7 @@ plugin engine in bridge_engine.py. Exit status: 0 done, 2 bad input
 """
 import builtins
 import inspect
+import os
 import sys
 from pathlib import Path
 
@@ -80,7 +81,8 @@ def main(argv):
     except ParameterError as exc:
         parameters.fail(exc)
         return 2
-    gui = not yade.runtime.opts.nogui
+    # yade-batch starts jobs without -n but also without a display
+    gui = not yade.runtime.opts.nogui and yade.runtime.hasDisplay and "YADE_BATCH" not in os.environ
     print(f"time step dt = {derived.dt:.6g} s ({'auto: Hertz contact time / ' + str(parameters.DT_FRACTION) if derived.dt_auto else 'given'}), "
           f"effective alpha = {derived.alpha:.9g}", flush=True)
     writer = runio.RunWriter(out)
