@@ -15,7 +15,18 @@ OUT    ?=
 ARGS   ?=
 CHAIN_ARGS = --n $(N) --alpha $(ALPHA) $(if $(OUT),--out $(OUT)) $(ARGS)
 
-.PHONY: help deps test run chain
+# sweeps:  make [-j2] sweep SWEEP=name ALPHAS="1.1 1.2:1.5:0.1" NS="16 32" ENGINE=fast GRID="theta_deg=10,20"
+SWEEP    ?= paper
+ALPHAS   ?= 1.01:1.30:0.01 1.35:2.0:0.05 2.1:3.0:0.1 3.25:4.5:0.25
+NS       ?= 16 32 64 128 256
+GRID     ?=
+EXECUTOR ?= local
+DASK_SCHEDULER ?=
+SWEEP_ARGS = $(SWEEP) --engine $(ENGINE) --alphas "$(ALPHAS)" --ns "$(NS)" \
+             $(foreach g,$(GRID),--grid $(g)) --executor $(EXECUTOR) \
+             $(if $(DASK_SCHEDULER),--scheduler $(DASK_SCHEDULER)) $(ARGS)
+
+.PHONY: help deps test run chain sweep aggregate batch-table paper
 
 help:  ## this list
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
@@ -43,3 +54,12 @@ else ifeq ($(ENGINE),fast)
 else
 	@echo "error: ENGINE: unknown engine '$(ENGINE)' (valid: yade, fast)" >&2; exit 2
 endif
+
+sweep: deps  ## run a parameter grid (resumable; parallel with make -jN); results/$(SWEEP).csv
+	$(PY) sweeps/sweep.py run $(SWEEP_ARGS)
+
+aggregate:  ## rebuild results/$(SWEEP).csv from the run directories
+	$(PY) sweeps/sweep.py aggregate $(SWEEP)
+
+batch-table: deps  ## write results/$(SWEEP).table for yade-batch from the same grid
+	$(PY) sweeps/sweep.py table $(SWEEP_ARGS)

@@ -479,3 +479,24 @@ def parse_args(argv, prog, description, environ=os.environ):
 def fail(exc, stream=sys.stderr):
     """Print a ParameterError as the one-line message every command uses."""
     print(f"error: {exc}", file=stream)
+
+
+def to_argv(params, output=None):
+    """Command-line options that reproduce `params` (and `output`) exactly."""
+    argv = []
+    values = params.to_dict()
+    if output is not None:
+        values.update(dataclasses.asdict(output))
+    for name, value in values.items():
+        if name not in HELP or value is None:
+            continue
+        if isinstance(value, bool):
+            if value:
+                argv.append(_flag(name))
+            continue
+        if name == "front_eps":
+            value = ",".join(repr(float(e)) for e in value)
+        elif isinstance(value, float):
+            value = repr(value)
+        argv += [_flag(name), str(value)]
+    return argv

@@ -20,7 +20,9 @@ import hashlib
 import io
 import json
 import os
+import re
 import shutil
+import socket
 import subprocess
 import sys
 import uuid
@@ -67,6 +69,18 @@ def run_name(params_dict, engine):
     """Directory name of a run: readable parameters plus the hash of all of them."""
     return (f"{engine}-n{params_dict['n']}-a{params_dict['alpha']:.6g}-"
             f"{params_hash(params_dict, engine)}")
+
+
+def temp_name(final_name, kind="tmp"):
+    """Hidden sibling name for a directory being written: host and pid in it, so a
+    sweep can tell a crashed writer's leftovers from a live one's."""
+    return f".{final_name}.{kind}-{socket.gethostname()}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+
+
+def parse_temp_name(name):
+    """(kind, host, pid) of a temp_name(), or None for any other name."""
+    m = re.fullmatch(r"\.(.+)\.(tmp|old)-(.+)-(\d+)-[0-9a-f]{8}", name)
+    return (m.group(2), m.group(3), int(m.group(4))) if m else None
 
 
 def _fmt(x):
@@ -117,7 +131,7 @@ class RunWriter:
     def __init__(self, out_dir):
         self.out = Path(out_dir).resolve()
         self.out.parent.mkdir(parents=True, exist_ok=True)
-        self.tmp = self.out.parent / f".{self.out.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        self.tmp = self.out.parent / temp_name(self.out.name)
         self.tmp.mkdir()
         self._events = open(self.tmp / "events.csv", "w")
         self._events.write(",".join(EVENT_COLUMNS) + "\n")
@@ -170,7 +184,7 @@ class RunWriter:
         _fsync_dir(self.tmp)
         old = None
         if self.out.exists():
-            old = self.out.parent / f".{self.out.name}.old-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+            old = self.out.parent / temp_name(self.out.name, "old")
             os.rename(self.out, old)
         os.rename(self.tmp, self.out)
         _fsync_dir(self.out.parent)
