@@ -24,25 +24,28 @@ Geometry and conventions (Lian, Thornton & Adams, J. Colloid Interface Sci.
   contact planes minus the two spherical caps inside it.
 
 Method. The Young-Laplace equation has the first integral (vertical force
-balance on any horizontal cut)  r sin(phi) - kappa r^2 / 2 = F / (2 pi gamma R),
-phi being the angle of the profile with the r axis (phi = delta + theta at the
-contact line, pi/2 at the neck). A bridge is therefore fixed by two numbers,
-the filling angle delta and the neck ratio x = r_neck / (R sin delta); kappa
-follows in closed form, and the height and volume of the meniscus are single
-integrals over r, evaluated by Gauss-Legendre quadrature after a substitution
-that removes the square-root singularity at the neck. For a given volume the
-solutions form one branch, parametrised by x: S(x) rises from 0 (contact) to
-a maximum, the rupture distance (a fold: beyond it the bridge cannot exist),
-then falls again on the unstable side. `bridge` returns the stable solution
-(neck larger than at the fold). The returned profile is then integrated
+balance on any horizontal cut)  r sin(phi) - kappa r^2 / 2 = F / (2 pi gamma),
+phi being the angle between the profile and the r axis (phi = delta + theta at
+the contact line, pi/2 at the neck). A bridge is therefore fixed by two
+numbers, the filling angle delta and the neck ratio x = r_neck / (R sin delta);
+kappa follows in closed form, and the height and volume of the meniscus are
+single integrals over r, evaluated by Gauss-Legendre quadrature after a
+substitution that removes the square-root singularity at the neck. For a
+given volume the solutions form one branch. It is parametrised by x, which
+falls monotonically along it, whereas delta does not (it has a minimum and,
+near rupture, a maximum; cf. Willett et al. 2000). As x decreases from its
+value at contact, S(x) rises from 0 to a maximum, the rupture distance (a
+fold: no bridge exists beyond it), then falls again on the unstable side.
+`bridge` returns the stable solution (neck larger than at the fold). The returned profile is then integrated
 independently as an ODE (solve_ivp, DOP853) from the contact line to the
 mid-plane; `volume`, `neck_radius`, `neck_slope` and `force` come from that
 profile, so their agreement with V, with dr/dz = 0 and with
 `force_contact_line` checks the solution.
 
 Supported domain: bridges whose mid-plane is a neck, delta + theta < pi/2 on
-the stable branch. This covers V/R^3 <= 0.1 for theta <= 45 deg; bigger or
-more poorly wetting bridges (convex, barrel shaped) raise ParameterError.
+the stable branch, i.e. V/R^3 up to about 1.1 at theta = 27.5 deg, 0.43 at
+45 deg, 0.1 at 60 deg, 7e-3 at 75 deg. Bigger or more poorly wetting bridges
+(convex, barrel shaped) raise ParameterError.
 """
 import math
 from dataclasses import dataclass, field
@@ -153,8 +156,8 @@ class _Branch:
         d_hi = self.dmax * (1.0 - 1e-6)
         if excess(d_hi) < 0:
             raise ParameterError(
-                "V", f"V/R^3 = {self.v:.4g} makes a convex (barrel) bridge at "
-                f"theta = {math.degrees(theta):.4g} deg, not supported",
+                "V", f"V/R^3 = {self.v:.4g} at theta = {math.degrees(theta):.4g} deg "
+                "gives a convex bridge (no neck) at contact, not supported",
                 "delta + theta < pi/2 at contact")
         # toroidal estimate at contact, V/R^3 ~ (pi/2) delta^4, to start the bracket
         lo = min(0.5 * (2.0 * self.v / math.pi) ** 0.25, 0.5 * self.dmax)
@@ -170,13 +173,13 @@ class _Branch:
         while True:
             x = xs[-1] - step
             if x <= 0:
-                raise ArithmeticError("liquid bridge branch has no fold in S")  # never seen
+                raise ArithmeticError("liquid bridge branch has no fold in S")
             guess = ds[-1] if len(ds) < 2 else 2 * ds[-1] - ds[-2]
             d = self._delta_at(x, min(max(guess, 0.5 * ds[-1]), self.dmax))
             if d is None:
                 raise ParameterError(
-                    "V", f"V/R^3 = {self.v:.4g} makes a convex (barrel) bridge before rupture "
-                    f"at theta = {math.degrees(self.theta):.4g} deg, not supported",
+                    "V", f"V/R^3 = {self.v:.4g} at theta = {math.degrees(self.theta):.4g} deg "
+                    "gives a convex bridge (no neck) before rupture, not supported",
                     "delta + theta < pi/2 on the stable branch")
             s = _meniscus(d, x, self.theta)[0]
             xs.append(x), ds.append(d), ss.append(s)
@@ -184,7 +187,7 @@ class _Branch:
                 break
         # tabulated (x, delta) along the branch seed every later root search
         self._xs, self._ds = np.array(xs[::-1]), np.array(ds[::-1])
-        a, b = xs[-1], xs[-3]
+        a, b = xs[-1], xs[max(len(xs) - 3, 0)]
         res = minimize_scalar(lambda x: -self.s_at(x), bounds=(a, b), method="bounded",
                               options={"xatol": 1e-12})
         self.x_fold = res.x
@@ -194,7 +197,7 @@ class _Branch:
     def delta_at(self, x):
         d = self._delta_at(x, float(np.interp(x, self._xs, self._ds)))
         if d is None:
-            raise ArithmeticError(f"lost the liquid bridge branch at x = {x}")  # never seen
+            raise ArithmeticError(f"lost the liquid bridge branch at x = {x}")
         return d
 
     def s_at(self, x):
@@ -202,13 +205,38 @@ class _Branch:
 
     def solve(self, s):
         """(delta, x) of the stable bridge at gap s, 0 <= s <= s_max."""
-        if s == 0.0:
-            return self.d0, self.x0
+        # s_at reproduces s_max at x_fold exactly, but only about 0 at x0
         if s >= self.s_max:
             return self.d_fold, self.x_fold
+        if self.s_at(self.x0) >= s:
+            return self.d0, self.x0
         x = brentq(lambda x: self.s_at(x) - s, self.x_fold, self.x0,
                    xtol=1e-15, rtol=4 * np.finfo(float).eps)
         return self.delta_at(x), x
+
+    def newton(self, s, delta, x):
+        """(delta, x) at gap s by 2-D Newton from a nearby solution, or None.
+
+        About ten times cheaper than `solve`; refused near the fold, where the
+        Jacobian becomes singular, and whenever it would leave the stable branch.
+        """
+        if s > 0.98 * self.s_max:
+            return None
+        for _ in range(8):
+            s0, v0 = _meniscus(delta, x, self.theta)[:2]
+            hd, hx = 1e-7 * delta, -1e-7 * x  # step towards smaller x keeps x < 1
+            sd, vd = _meniscus(delta + hd, x, self.theta)[:2]
+            sx, vx = _meniscus(delta, x + hx, self.theta)[:2]
+            jac = np.array([[(sd - s0) / hd, (sx - s0) / hx], [(vd - v0) / hd, (vx - v0) / hx]])
+            dd, dx = np.linalg.solve(jac, [s0 - s, v0 - self.v])
+            delta, x = delta - dd, x - dx
+            if not (self.x_fold < x < self.x0 and 0 < delta < self.dmax):
+                return None
+            if abs(dd) < 1e-13 * delta and abs(dx) < 1e-13 * x:
+                # a root far from the tabulated branch belongs to another family
+                near = abs(delta / np.interp(x, self._xs, self._ds) - 1) < 0.05
+                return (delta, x) if near else None
+        return None
 
 
 @lru_cache(maxsize=128)
@@ -217,10 +245,14 @@ def _branch(v, theta):
 
 
 def _check(name, value, valid, ok):
-    if not (isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value)
-            and ok(value)):
+    """The scalar `value` as a float, or ParameterError (one line) if not ok."""
+    try:
+        x = float(value) if np.ndim(value) == 0 and not isinstance(value, (str, bytes)) else math.nan
+    except (TypeError, ValueError):
+        x = math.nan
+    if not (math.isfinite(x) and ok(x)):
         raise ParameterError(name, f"got {value!r}", valid)
-    return float(value)
+    return x
 
 
 def _check_material(V, R, theta):
@@ -307,7 +339,7 @@ def _profile(s, delta, k, theta):
                     method="DOP853", rtol=1e-12, atol=1e-15, events=midplane,
                     dense_output=True)
     if sol.status != 1:
-        raise ArithmeticError("profile integration did not reach the mid-plane")  # never seen
+        raise ArithmeticError("profile integration did not reach the mid-plane")
     r_n, _, phi_n, vol_rev = sol.y_events[0][0]
     sigma = np.linspace(0.0, sol.t_events[0][0], _PROFILE_POINTS)
     r, z = sol.sol(sigma)[:2]
@@ -348,9 +380,10 @@ def force_curve(S, V, R, theta, gamma):
     """Attractive force (N) of the stable bridge at each gap in the array S (m).
 
     NaN where S exceeds the rupture distance. Uses the contact-line force of
-    the closed-form solution (no profile integration), and the solution branch
-    of (V, R, theta) is computed once and cached, so 100 gaps take well under
-    a second.
+    the closed-form solution (no profile integration); the solution branch of
+    (V, R, theta) is computed once and cached, and the gaps are solved in
+    increasing order, each by Newton's method from the previous solution, so
+    100 gaps take a few hundredths of a second.
     """
     V, R, theta = _check_material(V, R, theta)
     gamma = _check("gamma", gamma, "finite, >= 0 N/m", lambda a: a >= 0)
@@ -358,12 +391,18 @@ def force_curve(S, V, R, theta, gamma):
     if not np.all(np.isfinite(S)) or np.any(S < 0):
         raise ParameterError("S", "has negative or non-finite entries", "finite, >= 0 m")
     br = _branch(V / R ** 3, theta)
-    out = np.full(S.shape, np.nan)
-    for idx in np.ndindex(S.shape):
-        s = S[idx] / R
-        if s <= br.s_max:
-            delta, x = br.solve(s)
-            out[idx] = gamma * R * _meniscus(delta, x, theta)[3]
+    out = np.full(S.size, np.nan)
+    flat = S.ravel() / R
+    prev = None
+    # in increasing gap, each solution is the Newton guess for the next one
+    for i in np.argsort(flat, kind="stable"):
+        s = flat[i]
+        if s > br.s_max:
+            break
+        sol = br.newton(s, *prev) if prev is not None else None
+        prev = sol if sol is not None else br.solve(s)
+        out[i] = gamma * R * _meniscus(*prev, theta)[3]
+    out = out.reshape(S.shape)
     return out[()] if out.ndim == 0 else out
 
 
