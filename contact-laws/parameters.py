@@ -9,6 +9,7 @@ gets the same one-line ParameterError everywhere, before anything is written.
 """
 import argparse
 import dataclasses
+import functools
 import math
 import os
 import re
@@ -24,7 +25,7 @@ import hertz
 from errors import ExtrapolationWarning, ParameterError
 
 CAPILLARY_LAWS = tuple(capillary.LAW_CODES)
-RUPTURE_MODELS = ("willett", "lian")
+RUPTURE_MODELS = ("willett", "lian", "young-laplace")
 FRONT_CRITERIA = ("two-sided", "paper-literal")
 DEFAULT_FRONT_EPS = (1e-16, 1e-12, 1e-8, 1e-4, 1e-2)
 
@@ -90,8 +91,8 @@ HELP = {
     "volume": ("M3", "liquid volume of one bridge in m^3"),
     "dissipation": ("S", "dissipative constant A of the viscoelastic Hertz force in s"),
     "capillary": ("LAW", "capillary force law: " + ", ".join(CAPILLARY_LAWS)),
-    "rupture": ("MODEL", "rupture distance: willett (Willett 2000 eq. 15) or lian (Lian 1993); "
-                "alpha is relative to it"),
+    "rupture": ("MODEL", "rupture distance: willett (Willett 2000 eq. 15), lian (Lian 1993) or "
+                "young-laplace (largest gap with a Young-Laplace solution); alpha is relative to it"),
     "reform_bridges": (None, "re-form a broken bridge when its spheres touch again "
                        "(off by default, as in the paper)"),
     "front_eps": ("EPS", "front thresholds eps on |F/F(0) - 1|, a comma- or space-separated "
@@ -300,12 +301,25 @@ def exact_spacing(d, bits=SPACING_BITS):
     return math.ldexp(round(mant * (1 << bits)), expo - bits)
 
 
+def rupture_distance(p, theta):
+    """S_r (m) of the rupture model of `p` (SPEC.md section 3, or the exact one)."""
+    if p.rupture == "young-laplace":
+        import young_laplace
+        return float(young_laplace.rupture_distance(p.volume, p.radius, theta))
+    return float(capillary.rupture_distance(p.volume, p.radius, theta, p.rupture))
+
+
 def capillary_table(p, S_max, points=2001):
     """(2, points) gap/force table of the Young-Laplace law from 0 to S_max (m)."""
+    return _table(p.volume, p.radius, p.theta_deg, p.gamma, S_max, points).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _table(volume, radius, theta_deg, gamma, S_max, points):
     import young_laplace
-    theta = math.radians(p.theta_deg)
     S = np.linspace(0.0, S_max, points)
-    return np.vstack([S, young_laplace.force_curve(S, p.volume, p.radius, theta, p.gamma)])
+    return np.vstack([S, young_laplace.force_curve(S, volume, radius, math.radians(theta_deg),
+                                                   gamma)])
 
 
 def derive(p):
@@ -314,12 +328,18 @@ def derive(p):
     R = p.radius
     mass = 4.0 / 3.0 * math.pi * R ** 3 * p.density
     rho = float(hertz.stiffness(p.young, p.poisson, R, R))
-    S_r = float(capillary.rupture_distance(p.volume, R, theta, p.rupture))
+    S_r = rupture_distance(p, theta)
     spacing = exact_spacing(2 * R + S_r / p.alpha)
     S0 = spacing - 2.0 * R
     _require(S0 < S_r, "alpha", f"effective alpha {S_r / S0!r} after rounding the spacing "
              "is not > 1")
-    table = capillary_table(p, S_r) if p.capillary == "young-laplace" else None
+    table = None
+    if p.capillary == "young-laplace":
+        table = capillary_table(p, S_r)
+        if not np.all(np.isfinite(table[1])):
+            raise ParameterError("--rupture", f"{p.rupture} puts S_r = {S_r:.5g} m beyond the "
+                                 "largest gap at which a Young-Laplace bridge exists",
+                                 "young-laplace or lian with --capillary young-laplace")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExtrapolationWarning)
         law, coeffs, f_contact, table = capillary.prepare(p.capillary, p.volume, R, theta,
