@@ -6,6 +6,7 @@ their events and snapshots to their RunWriters and commits each directory
 when its chain has ended. A chain that fails a numerical guard gets no
 directory and is reported in the returned outcomes.
 """
+import functools
 import time
 from dataclasses import dataclass
 
@@ -80,6 +81,7 @@ def run_batch(jobs, progress=None, chunk_steps=CHUNK_STEPS):
 
     progress: optional callable(n_finished) called as chains finish.
     """
+    warm_up()  # compile or load the kernel before any timing
     eps = np.asarray(jobs[0].params.front_eps, dtype=float)
     if any(tuple(j.params.front_eps) != tuple(eps) for j in jobs):
         raise ValueError("all chains of a batch need the same front_eps")
@@ -158,8 +160,9 @@ def _finish(job, writer, status, k, x, v, intact, rupture_t, front_t, n_reformed
     return Outcome(job, summary=s)
 
 
+@functools.lru_cache(maxsize=1)
 def warm_up():
-    """Compile (or load from cache) the kernel on a tiny chain; returns seconds."""
+    """Compile (or load from cache) the kernel on a tiny chain, once; returns seconds."""
     t0 = time.perf_counter()
     p = parameters.make(n=3, alpha=2.0, t_max=1e-9)
     d = parameters.derive(p)

@@ -250,14 +250,14 @@ def is_complete(run_dir, verify=True):
 def read_events(run_dir):
     """events.csv as a pandas DataFrame."""
     import pandas as pd
-    return pd.read_csv(Path(run_dir) / "events.csv", dtype={"kind": str})
+    return pd.read_csv(Path(run_dir) / "events.csv", dtype={"kind": str}, float_precision="round_trip")
 
 
 def read_final(run_dir):
     import pandas as pd
-    return pd.read_csv(Path(run_dir) / "final.csv")
+    return pd.read_csv(Path(run_dir) / "final.csv", float_precision="round_trip")
 
 
 def read_snapshots(run_dir):
     import pandas as pd
-    return pd.read_csv(Path(run_dir) / "snapshots.csv.gz")
+    return pd.read_csv(Path(run_dir) / "snapshots.csv.gz", float_precision="round_trip")

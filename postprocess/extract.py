@@ -1,0 +1,131 @@
+"""Recompute a run's outcome from its raw files, not from summary.json.
+
+    /usr/bin/python3 postprocess/extract.py RUN_DIR [RUN_DIR ...] [--csv FILE]
+
+From events.csv (cut, rupture, reform and front rows), final.csv and the
+first snapshot (the initial positions) it rebuilds: which bridges are broken
+at the end, the fragments, the first fragment, the broken fraction, the
+rupture times, the front arrival time of every bridge for every eps and the
+front velocity L / t_{n-1} with L = x_n - x_1 at t = 0 (SPEC.md sections 7
+and 8). Works on any run directory of a known schema version, whichever
+engine wrote it.
+"""
+import argparse
+import gzip
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+for sub in ("contact-laws", "postprocess"):
+    if str(ROOT / sub) not in sys.path:
+        sys.path.insert(0, str(ROOT / sub))
+
+import fragments  # noqa: E402
+import runio  # noqa: E402
+from errors import ParameterError  # noqa: E402
+
+# Schema versions this module reads, and the event/snapshot column names of each.
+READABLE_SCHEMAS = {1: {"t": "t_s", "x": "x_m"}}
+
+
+def _schema(run_dir):
+    path = Path(run_dir) / "summary.json"
+    version = json.loads(path.read_text()).get("schema_version") if path.exists() else None
+    if version not in READABLE_SCHEMAS:
+        raise ParameterError("RUN_DIR", f"{run_dir}: unknown or missing schema version "
+                             f"{version!r}", "a run directory of schema " +
+                             ", ".join(map(str, READABLE_SCHEMAS)))
+    return READABLE_SCHEMAS[version]
+
+
+def initial_positions(run_dir, cols):
+    """Sphere positions (m) of the first snapshot, read from the head of the file only."""
+    x = []
+    with gzip.open(Path(run_dir) / "snapshots.csv.gz", "rt") as f:
+        head = f.readline().strip().split(",")
+        i_step, i_x = head.index("step"), head.index(cols["x"])
+        for line in f:
+            cells = line.split(",")
+            if int(cells[i_step]) != 0:
+                break
+            x.append(float(cells[i_x]))
+    return np.array(x)
+
+
+def recompute(run_dir):
+    """The outcome of a run from its raw files, as a dict named like summary.json."""
+    cols = _schema(run_dir)
+    events = runio.read_events(run_dir)
+    final = runio.read_final(run_dir)
+    x0 = initial_positions(run_dir, cols)
+    n = len(final)
+    if x0.size != n:
+        raise ParameterError("RUN_DIR", f"{run_dir}: first snapshot has {x0.size} spheres, "
+                             f"final.csv {n}", "a complete run directory")
+    intact = np.ones(n - 1, dtype=bool)
+    ruptures = {}
+    for kind, bridge, t in zip(events.kind, events.bridge, events[cols["t"]]):
+        b = int(bridge) - 1
+        if kind in ("cut", "rupture"):
+            intact[b] = False
+            if kind == "rupture":
+                ruptures.setdefault(int(bridge), float(t))
+        elif kind == "reform":
+            intact[b] = True
+    front = events[events.kind == "front"]
+    length = x0[-1] - x0[0]
+    by_eps, t_last = {}, {}
+    for eps, rows in front.groupby("eps"):
+        first = rows.groupby("bridge")[cols["t"]].min()
+        t = float(first.get(n - 1, math.nan))
+        key = f"{eps:g}"
+        t_last[key] = t if math.isfinite(t) else None
+        by_eps[key] = length / t if math.isfinite(t) and t > 0 else None
+    ids = fragments.fragment_ids(intact)
+    return {
+        "n": n,
+        "length": length,
+        "n_broken": int(np.count_nonzero(~intact)),
+        "broken_fraction": fragments.broken_fraction(intact),
+        "fragment_lengths": fragments.fragment_lengths(intact),
+        "first_fragment_length": fragments.first_fragment_length(intact),
+        "fragments_match_final_csv": bool(np.array_equal(ids, final.fragment.to_numpy())),
+        "ruptures": sorted(([b, t] for b, t in ruptures.items()), key=lambda r: (r[1], r[0])),
+        "front_time_by_eps": t_last,
+        "front_velocity_by_eps": by_eps,
+    }
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(prog="postprocess/extract.py", description=__doc__.split("\n\n")[0])
+    ap.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run directories")
+    ap.add_argument("--csv", help="write one row per run to this CSV file instead of JSON lines")
+    args = ap.parse_args(argv)
+    try:
+        results = [dict(run=str(r), **recompute(r)) for r in args.runs]
+    except (ParameterError, OSError) as exc:
+        msg = str(exc) if isinstance(exc, ParameterError) else \
+            f"RUN_DIR: cannot read {exc.filename} (valid: a complete run directory)"
+        print(f"error: {msg}", file=sys.stderr)
+        return 2
+    if args.csv:
+        import pandas as pd
+        rows = []
+        for r in results:
+            row = {k: v for k, v in r.items() if not isinstance(v, (dict, list))}
+            row["fragment_lengths"] = " ".join(map(str, r["fragment_lengths"]))
+            row.update({f"front_velocity_eps_{e}": v for e, v in r["front_velocity_by_eps"].items()})
+            rows.append(row)
+        runio.atomic_write_text(args.csv, pd.DataFrame(rows).to_csv(index=False))
+    else:
+        for r in results:
+            print(json.dumps(r))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
