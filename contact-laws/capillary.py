@@ -43,6 +43,10 @@ def _check_physical(V, R, theta, gamma=None):
         a = np.asarray(value, dtype=float)
         if not np.all(np.isfinite(a)) or np.any(a <= 0):
             raise ParameterError(name, f"got {value!r}", valid)
+    with np.errstate(all="ignore"):
+        v = np.asarray(V, dtype=float) / np.asarray(R, dtype=float) ** 3
+    if not np.all(np.isfinite(v)) or np.any(v <= 0):
+        raise ParameterError("V/R^3", "not a finite positive number", "finite, > 0")
     if gamma is not None:
         g = np.asarray(gamma, dtype=float)
         if not np.all(np.isfinite(g)) or np.any(g < 0):
@@ -154,12 +158,12 @@ def separated_kernel(S, law, c, table):
         sp = (S / 2.0) / c[1]
         return c[0] / (1.0 + 2.1 * sp + 10.0 * sp * sp)
     if law == RABINOVICH:
-        # c = 2 pi R gamma, V, R, theta; Rabinovich 2005 eqs. 19, 20, A3
-        root = np.sqrt(1.0 + 2.0 * c[1] / (math.pi * c[2] * S * S)) - 1.0
-        dsp = S / 2.0 * root
-        fill = np.sqrt(S / c[2] * root)
-        return (c[0] * np.cos(c[3]) / (1.0 + S / (2.0 * dsp))
-                + c[0] * np.sin(fill) * np.sin(c[3] + fill))
+        # c = 2 pi R gamma, 2V/(pi R), R, theta; Rabinovich 2005 eqs. 19, 20, A3, where
+        # S (sqrt(1 + 2V/(pi R S^2)) - 1) is written as 2V/(pi R) / (sqrt(S^2 + 2V/(pi R)) + S)
+        # so that it neither cancels at large S nor overflows at tiny S
+        u = c[1] / (np.sqrt(S * S + c[1]) + S)
+        fill = np.sqrt(u / c[2])
+        return c[0] * np.cos(c[3]) / (1.0 + S / u) + c[0] * np.sin(fill) * np.sin(c[3] + fill)
     # TABULATED: table[0] = gap grid (m, ascending, from 0), table[1] = forces (N);
     # piecewise-linear interpolation, constant beyond the last grid point
     grid, values = table[0], table[1]
@@ -194,7 +198,7 @@ def prepare(law, V, R, theta, gamma, table=None):
         c[:2] = 2 * math.pi * R * gamma * math.cos(theta), math.sqrt(V / R)
         return code, c, c[0], empty
     if code == RABINOVICH:
-        c[:4] = 2 * math.pi * R * gamma, V, R, theta
+        c[:4] = 2 * math.pi * R * gamma, 2 * V / (math.pi * R), R, theta
         # S -> 0+: dsp -> sqrt(V / (2 pi R)) so S/(2 dsp) -> 0, and the filling
         # angle tends to (2V / (pi R^3))^(1/4), not to 0 as YADE's S == 0 branch has it
         fill0 = (2 * V / (math.pi * R ** 3)) ** 0.25

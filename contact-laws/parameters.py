@@ -482,13 +482,33 @@ def build_parser(prog, description):
     return parser
 
 
+def _glue_negative_values(argv):
+    """['--radius', '-1e-6'] -> ['--radius=-1e-6']: argparse would take '-1e-6' for an option."""
+    valued = {_flag(name) for name, (metavar, _) in HELP.items() if metavar is not None}
+    out, i = [], 0
+    while i < len(argv):
+        token = str(argv[i])
+        if token in valued and i + 1 < len(argv) and str(argv[i + 1]).startswith("-"):
+            try:
+                float(argv[i + 1])
+            except ValueError:
+                pass
+            else:
+                out.append(f"{token}={argv[i + 1]}")
+                i += 2
+                continue
+        out.append(token)
+        i += 1
+    return out
+
+
 def parse_args(argv, prog, description, environ=os.environ):
     """(ChainParams, OutputOptions) from a command line.
 
     Values come from, in increasing priority: the defaults, the row of a
     yade-batch table named by $YADE_BATCH ('file:line'), the command line.
     """
-    args = vars(build_parser(prog, description).parse_args(argv))
+    args = vars(build_parser(prog, description).parse_args(_glue_negative_values(argv)))
     mapping = table_row(environ["YADE_BATCH"]) if environ.get("YADE_BATCH") else {}
     for name, value in args.items():
         if value is not None and value is not False:
