@@ -22,11 +22,13 @@ NS       ?= 16 32 64 128 256
 GRID     ?=
 EXECUTOR ?= local
 DASK_SCHEDULER ?=
+JOBS     ?=
+NPROC    := $(shell nproc 2>/dev/null || echo 2)
 SWEEP_ARGS = $(SWEEP) --engine $(ENGINE) --alphas "$(ALPHAS)" --ns "$(NS)" \
              $(foreach g,$(GRID),--grid $(g)) --executor $(EXECUTOR) \
-             $(if $(DASK_SCHEDULER),--scheduler $(DASK_SCHEDULER)) $(ARGS)
+             $(if $(DASK_SCHEDULER),--scheduler $(DASK_SCHEDULER)) $(if $(JOBS),--jobs $(JOBS)) $(ARGS)
 
-.PHONY: help deps test run chain sweep aggregate batch-table paper
+.PHONY: help deps test run chain sweep aggregate batch-table paper figures crosscheck clean
 
 help:  ## this list
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
@@ -63,3 +65,16 @@ aggregate:  ## rebuild results/$(SWEEP).csv from the run directories
 
 batch-table: deps  ## write results/$(SWEEP).table for yade-batch from the same grid
 	$(PY) sweeps/sweep.py table $(SWEEP_ARGS)
+
+paper: deps  ## the paper's whole grid on the fast engine, then every figure (figures/)
+	$(PY) sweeps/sweep.py run paper --jobs $(or $(JOBS),$(NPROC))
+	$(PY) postprocess/figures.py --sweep paper --out figures
+
+figures:  ## redraw every figure from results/paper.csv and its run directories
+	$(PY) postprocess/figures.py --sweep paper --out figures
+
+crosscheck: deps  ## YADE plugin vs fast engine, and dt convergence: results/crosscheck.csv, convergence.csv
+	$(PY) postprocess/crosscheck.py --jobs $(or $(JOBS),$(NPROC))
+
+clean:  ## remove run directories and the generated report (results/ and figures/ are kept)
+	rm -rf runs report

@@ -60,6 +60,7 @@ class ChainParams:
     t_max: float = 2e-4
     seed: int = 0
     noise: float = 0.0
+    naive_spacing: bool = False
     allow_extrapolation: bool = False
 
     def to_dict(self):
@@ -106,6 +107,9 @@ HELP = {
     "seed": ("INT", "random seed for --noise (>= 0)"),
     "noise": ("M", "amplitude in m of uniform random initial displacements of the "
               "interior spheres (default 0: exact equilibrium)"),
+    "naive_spacing": (None, "place the spheres at (i-1)(2R + S0) without rounding the spacing: "
+                      "rounding errors of ~1e-21 m then break the exact equilibrium "
+                      "(SPEC.md section 2; for demonstrations)"),
     "allow_extrapolation": (None, "run the Bagheri law outside its fit domain "
                             "(1e-6 <= V/R^3 <= 0.1, theta <= 50 deg) with a warning"),
     "out": ("DIR", "output directory (default runs/<engine>-n<N>-a<ALPHA>-<hash>); "
@@ -329,7 +333,9 @@ def derive(p):
     mass = 4.0 / 3.0 * math.pi * R ** 3 * p.density
     rho = float(hertz.stiffness(p.young, p.poisson, R, R))
     S_r = rupture_distance(p, theta)
-    spacing = exact_spacing(2 * R + S_r / p.alpha)
+    spacing = 2 * R + S_r / p.alpha
+    if not p.naive_spacing:
+        spacing = exact_spacing(spacing)
     S0 = spacing - 2.0 * R
     _require(S0 < S_r, "alpha", f"effective alpha {S_r / S0!r} after rounding the spacing "
              "is not > 1")

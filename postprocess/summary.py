@@ -60,6 +60,9 @@ def build_summary(params, derived, engine, result, versions, params_hash):
     if params.noise > 0:
         notes.append(f"random initial displacements of amplitude {params.noise:g} m, "
                      f"seed {params.seed}")
+    if params.naive_spacing:
+        notes.append("naive spacing (--naive-spacing): no exact initial equilibrium, every "
+                     "sphere feels a rounding-error force at t = 0")
     if params.n > LONG_CHAIN:
         notes.append(f"long chain (n > {LONG_CHAIN}): the uniform chain is an unstable "
                      "equilibrium, any noise may break it before the front arrives "

@@ -1,0 +1,76 @@
+"""The named studies behind the figures and the comparison report.
+
+Each study is a sweep (runs/sweeps/<name>, results/<name>.csv) with a full
+grid and a tiny one for CI. `ensure(name)` runs what is missing through the
+sweep machinery and returns the aggregate table.
+"""
+from dataclasses import dataclass, field
+
+import grids
+
+MODEL_ALPHAS = "1.01 1.03 1.05 1.08 1.1 1.12 1.15 1.18 1.2 1.25 1.3 1.4 1.5 1.75 2 2.5 3 3.5 4"
+TINY_ALPHAS = "1.01 1.1 1.15 1.2 1.25 1.5 2 2.5 3"
+NOISE_AMPLITUDES = "1e-18 1e-15 1e-12 1e-9"
+
+
+@dataclass(frozen=True)
+class Study:
+    name: str
+    about: str
+    axes: dict                      # swept options: grid text per option
+    fixed: dict = field(default_factory=dict)
+    tiny_axes: dict = None          # the CI version (defaults to axes)
+    engine: str = "fast"
+
+    def grid(self, tiny=False):
+        axes = self.tiny_axes if tiny and self.tiny_axes is not None else self.axes
+        return {k: grids.expand(v, k) for k, v in axes.items()}
+
+
+STUDIES = {s.name: s for s in [
+    Study("paper", "the paper's grid: alpha 1.01 ... 4.5 for n = 16 ... 256",
+          {"alpha": grids.PAPER_ALPHAS, "n": grids.PAPER_NS},
+          tiny_axes={"alpha": TINY_ALPHAS, "n": "16 32"}),
+    Study("models", "capillary laws compared at the same alpha (Willett rupture distance)",
+          {"capillary": "bagheri willett-numeric willett-analytic rabinovich",
+           "alpha": MODEL_ALPHAS, "n": "32"},
+          tiny_axes={"capillary": "bagheri willett-numeric willett-analytic rabinovich",
+                     "alpha": "1.05 1.5 2.5", "n": "16"}),
+    Study("young-laplace", "the exact Young-Laplace force and rupture distance",
+          {"capillary": "young-laplace bagheri", "alpha": MODEL_ALPHAS, "n": "32"},
+          fixed={"rupture": "young-laplace"},
+          tiny_axes={"capillary": "young-laplace bagheri", "alpha": "1.05 2", "n": "16"}),
+    Study("rupture", "Willett's and Lian's rupture distances",
+          {"rupture": "willett lian", "alpha": MODEL_ALPHAS, "n": "32"},
+          tiny_axes={"rupture": "willett lian", "alpha": "1.05 2", "n": "16"}),
+    Study("reform", "bridges re-forming when spheres touch again, or not",
+          {"reform_bridges": "false true", "alpha": MODEL_ALPHAS, "n": "32 64"},
+          tiny_axes={"reform_bridges": "false true", "alpha": "1.2 2", "n": "16"}),
+    Study("criterion", "the two-sided front criterion against the paper's literal one",
+          {"front_criterion": "two-sided paper-literal", "alpha": MODEL_ALPHAS, "n": "32"},
+          tiny_axes={"front_criterion": "two-sided paper-literal", "alpha": "1.05 2", "n": "16"}),
+    Study("equilibrium", "exact initial equilibrium against naive sphere positions",
+          {"naive_spacing": "false true", "alpha": MODEL_ALPHAS, "n": "32 256"},
+          tiny_axes={"naive_spacing": "false true", "alpha": "1.05 2", "n": "16"}),
+    Study("noise", "random initial displacements: when does noise, not the cut, decide?",
+          {"noise": NOISE_AMPLITUDES, "seed": "0:4:1", "n": "16 32 64 128 256 512",
+           "alpha": "1.5"},
+          tiny_axes={"noise": "1e-15 1e-9", "seed": "0 1", "n": "16", "alpha": "1.5"}),
+    Study("noise-free", "the noise study's reference: the same chains without noise",
+          {"n": "16 32 64 128 256 512", "alpha": "1.5"},
+          tiny_axes={"n": "16", "alpha": "1.5"}),
+]}
+
+
+def ensure(name, tiny=False, jobs=1, progress=False, root=None, results=None):
+    """Run the missing points of a study and return its aggregate DataFrame."""
+    import sweep
+    study = STUDIES[name]
+    sweep_name = f"{name}-tiny" if tiny else name
+    kw = {} if root is None else {"root": root}
+    points = sweep.build_points(sweep_name, study.engine, study.grid(tiny), study.fixed, **kw)
+    rep = sweep.run_sweep(sweep_name, points, jobs=jobs, progress=progress, **kw)
+    if rep["failed"]:
+        raise RuntimeError(sweep.report_line(rep))
+    agg_kw = dict(kw, **({} if results is None else {"results": results}))
+    return sweep.aggregate(sweep_name, **agg_kw)
