@@ -483,8 +483,9 @@ def build_parser(prog, description):
         if metavar is None:
             parser.add_argument(_flag(name), dest=name, action="store_true", help=text)
         else:
+            shown = "" if "default" in text else f" (default: {defaults[name]})"
             parser.add_argument(_flag(name), dest=name, metavar=metavar, default=None,
-                                help=f"{text} (default: {defaults[name]})")
+                                help=text + shown)
     return parser
 
 

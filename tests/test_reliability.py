@@ -148,6 +148,7 @@ def test_laws_finite_and_nonnegative_in_domain(s, v, r, theta, gamma):
     assert cap.bagheri_force(min(S, s_r), V, r, theta, gamma) >= cap.bagheri_force(s_r, V, r, theta, gamma)
 
 
+@pytest.mark.filterwarnings("ignore::errors.ExtrapolationWarning")
 @settings(max_examples=300, deadline=None)
 @given(args=st.tuples(st.floats(), st.floats(), st.floats(), st.floats(), st.floats()))
 def test_laws_raise_only_our_error(args):
