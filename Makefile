@@ -78,3 +78,18 @@ crosscheck: deps  ## YADE plugin vs fast engine, and dt convergence: results/cro
 
 clean:  ## remove run directories and the generated report (results/ and figures/ are kept)
 	rm -rf runs report
+
+# Dask: a scheduler and workers for EXECUTOR=dask (docs/cluster.md)
+DASK            := /usr/bin/dask
+DASK_FILE       ?= $(CURDIR)/runs/dask-scheduler.json
+DASK_WORKERS    ?= $(NPROC)
+DASK_PYTHONPATH := $(CURDIR)/sweeps:$(CURDIR)/contact-laws:$(CURDIR)/postprocess:$(CURDIR)/fast-engine
+DASK_TARGET      = $(if $(DASK_SCHEDULER),$(if $(filter %.json,$(DASK_SCHEDULER)),--scheduler-file $(DASK_SCHEDULER),$(DASK_SCHEDULER)),--scheduler-file $(DASK_FILE))
+.PHONY: dask-scheduler dask-worker
+dask-scheduler: deps  ## start a Dask scheduler here (address in runs/dask-scheduler.json) for EXECUTOR=dask
+	@mkdir -p $(dir $(DASK_FILE))
+	$(DASK) scheduler --no-dashboard --scheduler-file $(DASK_FILE)
+
+dask-worker: deps  ## start DASK_WORKERS single-threaded Dask workers here for DASK_SCHEDULER (default: the file)
+	PYTHONPATH=$(DASK_PYTHONPATH) $(DASK) worker $(DASK_TARGET) --nworkers $(DASK_WORKERS) \
+	  --nthreads 1 --local-directory $${TMPDIR:-/tmp}/dask-worker-$$(id -u)

@@ -16,11 +16,32 @@ of truth. Many chains are integrated in one call (a batch); events and
 snapshots go to fixed-size buffers that the Python side flushes to disk
 between calls, so memory stays O(n) however long the run.
 """
-import numba
-import numpy as np
+import hashlib
+import os
+from pathlib import Path
 
 import capillary
 import hertz
+
+
+def _cache_dir():
+    """Numba's on-disk cache, one directory per version of the compiled sources.
+
+    numba only checks the file of a cached function, not the files of the
+    functions it calls; the laws live in contact-laws/, so a changed law must
+    not reuse a stale compiled advance(): the directory name hashes all three.
+    """
+    digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes()
+                                     for m in (capillary, hertz))
+                            + Path(__file__).read_bytes()).hexdigest()[:16]
+    return str(Path(__file__).resolve().parent / "__pycache__" / f"numba-{digest}")
+
+
+os.environ.setdefault("NUMBA_CACHE_DIR", _cache_dir())
+import numba  # noqa: E402  (after NUMBA_CACHE_DIR)
+import numpy as np  # noqa: E402
+
+numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]  # if numba was imported earlier
 
 cap_force = numba.njit(cache=True)(capillary.separated_kernel)
 contact_force = numba.njit(cache=True)(hertz.contact_kernel)

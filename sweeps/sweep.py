@@ -69,13 +69,18 @@ def build_points(name, engine, axes, fixed, root=RUNS_ROOT):
 
 
 def _pid_alive(pid):
+    """Is process `pid` running here? A zombie (killed, not yet reaped) is not."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except PermissionError:
         return True
-    return True
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return True
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
 
 
 def clean_leftovers(sweep_dir):
@@ -553,16 +558,20 @@ def main(argv):
     ap.add_argument("--executor", choices=("local", "dask"), default="local",
                     help="local processes, or a Dask distributed cluster")
     ap.add_argument("--scheduler", default=os.environ.get("DASK_SCHEDULER"),
-                    help="Dask scheduler address, e.g. tcp://host:8786 (or $DASK_SCHEDULER)")
+                    help="Dask scheduler: tcp://host:8786 or a scheduler file (or $DASK_SCHEDULER)")
+    ap.add_argument("--root", default=os.environ.get("SWEEP_ROOT", str(RUNS_ROOT)),
+                    help="directory holding the sweeps' run directories (or $SWEEP_ROOT)")
+    ap.add_argument("--results", default=os.environ.get("SWEEP_RESULTS", str(RESULTS)),
+                    help="directory for the aggregate NAME.csv (or $SWEEP_RESULTS)")
     ap.add_argument("--table", default=None, help="with 'table': output path")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     try:
         args, extra = ap.parse_known_args(argv)
         if args.command == "aggregate":
-            df = aggregate(args.name)
-            print(f"results/{args.name}.csv: {len(df)} runs")
+            df = aggregate(args.name, args.root, args.results)
+            print(f"{Path(args.results) / (args.name + '.csv')}: {len(df)} runs")
             return 0
-        points = build_points(args.name, args.engine, _axes(args), _fixed(extra))
+        points = build_points(args.name, args.engine, _axes(args), _fixed(extra), args.root)
         if args.executor == "dask" and not args.scheduler:
             raise ParameterError("--scheduler", "missing for --executor dask",
                                  "tcp://host:port or $DASK_SCHEDULER")
@@ -576,19 +585,23 @@ def main(argv):
         print("\n".join(p.out for p in points))
         return 0
     if args.command == "table":
-        path = args.table or str(RESULTS / f"{args.name}.table")
+        path = args.table or str(Path(args.results) / f"{args.name}.table")
         write_batch_table(points, path)
-        print(f"{path}: {len(points)} rows; run with: yade-batch --log '{RUNS_ROOT}/{args.name}/"
+        print(f"{path}: {len(points)} rows; run with: yade-batch --log '{args.root}/{args.name}/"
               f"@.log' {path} yade-scripts/chain.py")
         return 0
     try:
         rep = run_sweep(args.name, points, jobs, args.executor, args.scheduler,
-                        progress=not args.no_progress)
+                        progress=not args.no_progress, root=args.root)
     except KeyboardInterrupt:
         print(f"sweep {args.name}: interrupted; finished runs are kept, rerun to resume",
               file=sys.stderr)
         return 130
-    aggregate(args.name)
+    except (OSError, RuntimeError, ValueError) as exc:  # e.g. no scheduler, unusable workers
+        print(f"error: sweep {args.name}: {exc}; finished runs are kept, rerun to resume",
+              file=sys.stderr)
+        return 1
+    aggregate(args.name, args.root, args.results)
     print(report_line(rep))
     return 1 if rep["failed"] else 0
 
