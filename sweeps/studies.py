@@ -73,4 +73,4 @@ def ensure(name, tiny=False, jobs=1, progress=False, root=None, results=None):
     if rep["failed"]:
         raise RuntimeError(sweep.report_line(rep))
     agg_kw = dict(kw, **({} if results is None else {"results": results}))
-    return sweep.aggregate(sweep_name, **agg_kw)
+    return sweep.aggregate(sweep_name, points=points, **agg_kw)

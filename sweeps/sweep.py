@@ -478,17 +478,20 @@ def summary_row(run_dir, s):
     return row
 
 
-def aggregate(name, root=RUNS_ROOT, results=RESULTS):
+def aggregate(name, root=RUNS_ROOT, results=RESULTS, points=None):
     """Rebuild results/NAME.csv from the complete run directories of a sweep.
 
-    Rows are sorted by their inputs, so the file does not depend on the order
-    in which runs finished. Returns the DataFrame.
+    With `points`, only their run directories (a sweep directory may also hold
+    runs of an earlier grid or code version); without, every complete run in
+    it. Rows are sorted by their inputs, so the file does not depend on the
+    order in which runs finished. Returns the DataFrame.
     """
     import pandas as pd
     rows = []
     sweep_dir = Path(root) / name
+    wanted = None if points is None else {Path(p.out).name for p in points}
     for d in sorted(sweep_dir.iterdir()) if sweep_dir.is_dir() else []:
-        if d.name.startswith(".") or not d.is_dir():
+        if d.name.startswith(".") or not d.is_dir() or (wanted is not None and d.name not in wanted):
             continue
         try:
             rows.append(summary_row(d, runio.check_complete(d)))
@@ -601,7 +604,7 @@ def main(argv):
         print(f"error: sweep {args.name}: {exc}; finished runs are kept, rerun to resume",
               file=sys.stderr)
         return 1
-    aggregate(args.name, args.root, args.results)
+    aggregate(args.name, args.root, args.results, points)
     print(report_line(rep))
     return 1 if rep["failed"] else 0
 
