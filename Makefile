@@ -28,7 +28,8 @@ SWEEP_ARGS = $(SWEEP) --engine $(ENGINE) --alphas "$(ALPHAS)" --ns "$(NS)" \
              $(foreach g,$(GRID),--grid $(g)) --executor $(EXECUTOR) \
              $(if $(DASK_SCHEDULER),--scheduler $(DASK_SCHEDULER)) $(if $(JOBS),--jobs $(JOBS)) $(ARGS)
 
-.PHONY: help deps test run chain sweep aggregate batch-table paper figures crosscheck clean
+.PHONY: help deps test run chain sweep aggregate batch-table paper figures crosscheck report \
+        report-check clean
 
 help:  ## this list
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
@@ -75,6 +76,12 @@ figures:  ## redraw every figure from results/paper.csv and its run directories
 
 crosscheck: deps  ## YADE plugin vs fast engine, and dt convergence: results/crosscheck.csv, convergence.csv
 	$(PY) postprocess/crosscheck.py --jobs $(or $(JOBS),$(NPROC))
+
+report: deps  ## comparison report: report/index.html (self-contained) + report/report.md
+	$(PY) postprocess/report.py --jobs $(or $(JOBS),$(NPROC))
+
+report-check:  ## load report/index.html in headless Chromium: no console errors, not blank
+	$(PY) postprocess/report_check.py --page report/index.html
 
 clean:  ## remove run directories and the generated report (results/ and figures/ are kept)
 	rm -rf runs report

@@ -1,0 +1,127 @@
+"""Section 7 of the report: every parameter, the derived values, versions, date, command.
+
+Parameters and units come from contact-laws/parameters.py (ChainParams
+defaults and the help texts), derived values from parameters.derive at the
+defaults (n = 32, alpha = 1.5), the code version from runio.project_version
+(git describe), the YADE version from `yade --version` (or, without YADE,
+from the cross-check runs' summaries).
+"""
+import dataclasses
+import datetime
+import json
+import platform
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import parameters
+import runio
+from report_doc import Code, Section, Table
+
+ROOT = Path(__file__).resolve().parents[1]
+DERIVED = [("mass", "sphere mass m", "kg"), ("m_eff", "reduced mass m/2", "kg"),
+           ("rho", "Hertz constant ρ", "N m^-3/2"), ("damp", "(3/2) A ρ", "N s m^-3/2"),
+           ("S_r", "rupture distance S_r (Willett)", "m"),
+           ("spacing", "centre spacing d (24 significant bits)", "m"),
+           ("S0", "initial gap S0 = d − 2R", "m"), ("alpha", "effective α = S_r/S0", ""),
+           ("length", "chain length L = (n − 1) d", "m"),
+           ("contact_force", "capillary force frozen in contact F_c(0)", "N"),
+           ("F0", "initial bridge force F_c(S0)", "N"),
+           ("work", "work to break one bridge ∫F_c dS", "J"),
+           ("v_ref", "impact speed if that work became kinetic", "m/s"),
+           ("t_contact", "Hertz contact time at v_ref", "s"),
+           ("dt", "time step (t_contact/50)", "s"),
+           ("dt_limit", "largest accepted time step", "s")]
+
+
+def yade_version():
+    """YADE's version string, or that recorded by the cross-check runs, or None."""
+    if shutil.which("yade"):
+        try:
+            out = subprocess.run(["yade", "--version"], capture_output=True, text=True,
+                                 timeout=60).stdout
+            m = re.search(r"Yade version:\s*(\S+)", out)
+            if m:
+                return m.group(1)
+        except (OSError, subprocess.SubprocessError):
+            pass
+    for s in sorted((ROOT / "runs" / "sweeps" / "crosscheck-engines").glob("yade-*/summary.json")):
+        try:
+            return json.loads(s.read_text())["versions"]["yade"] + " (from the cross-check runs)"
+        except (OSError, ValueError, KeyError):
+            continue
+    return None
+
+
+def library_versions():
+    import matplotlib
+    import numpy
+    import pandas
+    import scipy
+    out = {"python": platform.python_version(), "numpy": numpy.__version__,
+           "scipy": scipy.__version__, "pandas": pandas.__version__,
+           "matplotlib": matplotlib.__version__}
+    try:
+        import numba
+        out["numba"] = numba.__version__
+    except ImportError:
+        out["numba"] = "not installed"
+    return out
+
+
+def parameter_table():
+    p = parameters.ChainParams()
+    rows = []
+    for f in dataclasses.fields(p):
+        value = getattr(p, f.name)
+        if f.name == "front_eps":
+            value = ", ".join(f"{e:g}" for e in value)
+        elif value is None:
+            value = "auto"
+        unit, text = parameters.HELP.get(f.name, (None, ""))
+        rows.append([f"`{parameters.FLAGS.get(f.name, f.name)}`", str(value), unit or "flag", text])
+    return Table(["option", "default", "unit / metavar", "meaning"], rows,
+                 "Every input of a run (contact-laws/parameters.py ChainParams; SPEC §1)")
+
+
+def derived_table():
+    p = parameters.ChainParams()
+    d = parameters.derive(p)
+    rows = [[name, f"{getattr(d, key):.6g}", unit] for key, name, unit in DERIVED]
+    return Table(["derived quantity", "value", "unit"], rows,
+                 f"Derived values at the defaults (n = {p.n}, α = {p.alpha:g}; parameters.derive)")
+
+
+def provenance_table(ctx, command):
+    versions = library_versions()
+    rows = [["project version (git describe)", runio.project_version()],
+            ["YADE", yade_version() or "not installed"],
+            ["built (UTC)", datetime.datetime.now(datetime.timezone.utc).isoformat(
+                timespec="seconds")],
+            ["host", platform.node()],
+            ["interpreter", sys.executable],
+            ["libraries", ", ".join(f"{k} {v}" for k, v in versions.items())],
+            ["run directories", str(ctx.root)],
+            ["study tables", str(ctx.results)],
+            ["mode", "TINY (CI grids)" if ctx.tiny else "full grids"]]
+    rows += [[f"time: {k}", f"{v:.1f} s"] for k, v in ctx.timings.items()]
+    return Table(["item", "value"], rows, "Provenance")
+
+
+def data_table(ctx):
+    rows = []
+    for f in sorted(ctx.data.glob("*.csv")):
+        n = sum(1 for _ in open(f)) - 1
+        rows.append([f"data/{f.name}", str(n)])
+    return Table(["file (in the report directory)", "rows"], rows,
+                 "The rows of every study and sweep the report used")
+
+
+def section(ctx, command):
+    sec = Section("provenance", "7. Parameters and provenance")
+    sec.add(parameter_table(), derived_table(), provenance_table(ctx, command), data_table(ctx))
+    sec.p("Rebuild this page (runs only what is missing; YADE is needed for section 3):")
+    sec.add(Code(command))
+    return sec

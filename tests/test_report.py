@@ -1,0 +1,228 @@
+"""postprocess/report.py: the report builds in CI from the tiny grids, and it is traceable.
+
+One tiny report is built (module fixture, --tiny, temporary runs root and
+output; about half a minute), then checked: every section present in both
+renderings, every image exists and is non-empty (and in the HTML every img
+src is a data: URI), every number of claims.json recomputed from its CSV
+source and every verdict from its tests, a few numbers recomputed by hand
+with pandas (independently of report_sources), and the page loaded in
+headless Chromium (no console errors, not blank).
+"""
+import base64
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from conftest import PY, ROOT, run_cmd
+
+import report_claims
+import report_sources
+
+SCRIPT = str(ROOT / "postprocess" / "report.py")
+CHECK = str(ROOT / "postprocess" / "report_check.py")
+SECTIONS = [("claims", "1. Paper claims, checked"), ("models", "2. Capillary model comparison"),
+            ("native", "3. Plain YADE, configured"), ("engines", "4. Engines"),
+            ("numerics", "5. Numerics"), ("contact", "6. Contact"),
+            ("provenance", "7. Parameters and provenance")]
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    """A tiny report in tmp: (report dir, runs root, CompletedProcess)."""
+    base = tmp_path_factory.mktemp("report")
+    out, root = base / "report", base / "runs"
+    proc = run_cmd([PY, SCRIPT, "--tiny", "--out", str(out), "--root", str(root),
+                    "--jobs", "1"], timeout=600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-5000:]
+    return out, root, proc
+
+
+def _claims(out):
+    return json.loads((out / "claims.json").read_text())
+
+
+def test_outputs_exist_and_no_leftovers(tiny):
+    out, root, _ = tiny
+    for name in ("index.html", "report.md", "claims.json", "data/paper.csv"):
+        assert (out / name).stat().st_size > 0, name
+    assert not [p for p in out.parent.iterdir() if p.name.startswith(".report")], \
+        "staging directory left behind"
+    assert not [p for p in out.iterdir() if p.name.startswith(".") and p.name != ".report-dir"]
+
+
+def test_every_section_present(tiny):
+    out, _, _ = tiny
+    page = (out / "index.html").read_text()
+    md = (out / "report.md").read_text()
+    for sid, title in SECTIONS:
+        assert f'<section id="{sid}">' in page, sid
+        assert re.search(rf"<h2>{re.escape(title)}", page), title
+        assert re.search(rf"^## {re.escape(title)}", md, re.M), title
+    assert "TINY CI MODE" in page and "TINY CI MODE" in md
+
+
+def test_images_embedded_and_present(tiny):
+    out, _, _ = tiny
+    page = (out / "index.html").read_text()
+    srcs = re.findall(r'<img\s[^>]*src="([^"]*)"', page)
+    assert len(srcs) >= 10
+    for src in srcs:
+        assert src.startswith("data:image/png;base64,"), src[:60]
+        data = base64.b64decode(src.split(",", 1)[1])
+        assert data.startswith(PNG) and len(data) > 5000
+    assert not re.search(r'(href|src)="https?:', page), "external resource in the page"
+    assert "<script" not in page and "<link" not in page
+    md = (out / "report.md").read_text()
+    refs = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
+    assert len(refs) == len(srcs)
+    for ref in refs:
+        f = out / ref
+        assert f.is_file() and f.stat().st_size > 5000 and f.read_bytes().startswith(PNG), ref
+
+
+def _same(a, b):
+    if a is None or b is None or (isinstance(b, float) and math.isnan(b)):
+        return (a is None or (isinstance(a, float) and math.isnan(a))) and \
+            (b is None or (isinstance(b, float) and math.isnan(b)))
+    return math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-15)
+
+
+def _recompute(block, out):
+    values = {}
+    for q in block["numbers"]:
+        v = report_sources.evaluate(q["source"], out, values)
+        values[q["id"]] = v
+        assert _same(q["value"], v), (q["id"], q["value"], v)
+        if "derived" not in q["source"]:
+            assert (out / q["source"]["file"]).is_file()
+            assert q["source"]["column"] in pd.read_csv(out / q["source"]["file"], nrows=0)
+    tests = []
+    for t in block["tests"]:
+        test = report_claims.Test(t["text"], t["number"], t["op"], t["threshold"])
+        test.check(values)
+        assert test.passed == t["passed"], t
+        tests.append(test)
+    assert report_claims.verdict(tests) == block["verdict"]
+    return values
+
+
+def test_every_claim_number_recomputed_from_its_csv(tiny):
+    out, _, _ = tiny
+    doc = _claims(out)
+    assert [c["id"] for c in doc["claims"]] == ["C1", "C2", "C3", "C4"]
+    for c in doc["claims"]:
+        assert c["numbers"] and c["tests"] and c["figure"]
+        assert c["verdict"] in ("holds", "partly", "does not hold", "not testable")
+        _recompute(c, out)
+    assert len(doc["robustness"]) >= 6
+    for r in doc["robustness"]:
+        _recompute(r, out)
+
+
+def test_claim_numbers_shown_on_the_page(tiny):
+    out, _, _ = tiny
+    page = (out / "index.html").read_text()
+    for c in _claims(out)["claims"]:
+        assert f"<strong>{c['verdict']}</strong>" in page
+        for q in c["numbers"]:
+            assert f"[{q['id']}]" in page, q["id"]
+
+
+def test_some_numbers_by_hand(tiny):
+    """Independent of report_sources: plain pandas on data/paper.csv."""
+    out, _, _ = tiny
+    vals = {q["id"]: q["value"] for c in _claims(out)["claims"] for q in c["numbers"]}
+    df = pd.read_csv(out / "data" / "paper.csv")
+    low = df[df["alpha_requested"] <= 1.15]
+    assert vals["C1.nondimer"] == int((low["first_fragment_length"] != 2).sum())
+    assert vals["C1.bf_max"] == pytest.approx(low["broken_fraction"].max())
+    d = df[(df["n"] == 32) & (df["alpha_requested"] <= 2)]
+    col = "front_velocity_eps_1e-16"
+    assert vals["C4.vmin"] == pytest.approx(d[col].min())
+    assert vals["C4.alpha_min"] == pytest.approx(d.loc[d[col].idxmin(), "alpha"])
+    sel = df[df["first_fragment_length"] <= 0.5 * (df["n"] - 1)]
+    b, _ = np.polyfit(sel["alpha"], np.log(sel["first_fragment_length"]), 1)
+    assert vals["C2.b"] == pytest.approx(b)
+
+
+def test_data_rows_are_the_studies_rows(tiny):
+    """data/<study>.csv are rows of the study's aggregate (results of the tiny sweep)."""
+    out, root, _ = tiny
+    results = root.parent / f"{root.name}-results"
+    data = pd.read_csv(out / "data" / "paper.csv")
+    full = pd.read_csv(results / "paper-tiny.csv")
+    assert set(data["run"]) <= set(full["run"]) and len(data) == 18
+    for run in data["run"]:
+        assert (root / "paper-tiny" / run / "summary.json").is_file()
+
+
+def test_page_in_headless_chromium(tiny):
+    import shutil
+    if not shutil.which("chromium") and not Path("/usr/bin/chromium").exists():
+        pytest.skip("chromium is not installed")
+    import report_check
+    out, _, _ = tiny
+    res = report_check.check_page(out / "index.html", out / "screenshot.png", timeout=90)
+    assert res["ok"], res["problems"]
+    assert res["images"] >= 10 and len(res["sections"]) == 7
+    assert res["screenshot_nonwhite"] > report_check.MIN_NONWHITE
+    proc = run_cmd([PY, CHECK, "--page", str(out / "index.html"), "--screenshot",
+                    str(out / "screenshot.png")], timeout=120)
+    assert proc.returncode == 0 and "OK" in proc.stdout, proc.stdout + proc.stderr
+
+
+def test_check_catches_a_bad_page(tmp_path):
+    import shutil
+    if not shutil.which("chromium") and not Path("/usr/bin/chromium").exists():
+        pytest.skip("chromium is not installed")
+    import report_check
+    page = tmp_path / "bad.html"
+    page.write_text('<!DOCTYPE html><html><body><img src="missing.png" alt="m">'
+                    '<script>undefinedFunction();</script></body></html>')
+    res = report_check.check_page(page, None, timeout=90)
+    text = "\n".join(res["problems"])
+    assert not res["ok"]
+    assert "Uncaught" in text and "not a data: URI" in text and "blank" in text
+
+
+def test_help_and_refusal(tmp_path):
+    for script in (SCRIPT, CHECK):
+        proc = run_cmd([PY, script, "--help"], timeout=60)
+        assert proc.returncode == 0 and "usage" in proc.stdout
+    other = tmp_path / "not-a-report"
+    other.mkdir()
+    (other / "keep.txt").write_text("mine")
+    proc = run_cmd([PY, SCRIPT, "--tiny", "--out", str(other)], timeout=60)
+    assert proc.returncode != 0 and "not a report directory" in proc.stderr
+    assert (other / "keep.txt").read_text() == "mine"
+
+
+def test_sources_aggregations():
+    """report_sources on a small table: every aggregation and derived operation."""
+    import tempfile
+    df = pd.DataFrame({"n": [16, 16, 32, 32], "alpha": [1.0, 2.0, 1.0, 2.0],
+                       "L": [2, 8, 2, 8], "v": [5.0, 3.0, 4.0, 6.0]})
+    with tempfile.TemporaryDirectory() as d:
+        df.to_csv(Path(d) / "t.csv", index=False)
+        ev = lambda **s: report_sources.evaluate(dict(file="t.csv", **s), d)  # noqa: E731
+        assert ev(column="v", agg="min") == 3.0
+        assert ev(column="v", agg="max", query="n == 16") == 5.0
+        assert ev(column="v", agg="count", query="alpha > 1") == 2
+        assert ev(column="v", agg="argmin", **{"return": "n"}) == 16
+        assert ev(column="L", agg="all_equal", group_by="alpha") == 1.0
+        assert ev(column="v", agg="all_equal", group_by="alpha") == 0.0
+        assert ev(column="L", agg="expfit_b", x="alpha") == pytest.approx(math.log(4))
+        assert ev(column="L", agg="expfit_r2", x="alpha") == pytest.approx(1.0)
+        with pytest.raises(report_sources.SourceError):
+            ev(column="v", agg="first")
+        vals = {"a": 2.0, "b": 8.0}
+        assert report_sources.derive({"derived": "ratio", "of": ["b", "a"]}, vals) == 4.0
+        assert report_sources.derive({"derived": "absdiff", "of": ["a"], "const": 2.5}, vals) == 0.5
+        assert report_sources.derive({"derived": "abslogratio", "of": ["a", "b"]}, vals) == \
+            pytest.approx(math.log(4))
