@@ -54,14 +54,33 @@ def project_version():
 
 
 def versions(yade=None, **extra):
-    """Provenance: project version, YADE version (None if YADE is not used), Python, numpy."""
-    return {"project": project_version(), "yade": yade,
+    """Provenance: project version, code hash, YADE version (None if YADE is not used), ..."""
+    return {"project": project_version(), "code": code_hash(), "yade": yade,
             "python": sys.version.split()[0], "numpy": np.__version__, **extra}
 
 
+# The sources that decide a run's numbers and files: a change to any of them makes
+# every run new, so a sweep never reuses a result computed by other code.
+CODE_SOURCES = ("contact-laws/*.py", "fast-engine/*.py", "yade-scripts/*.py",
+                "postprocess/runio.py", "postprocess/summary.py", "postprocess/fragments.py")
+_code_hash = None
+
+
+def code_hash():
+    """SHA-256 (16 hex digits) of CODE_SOURCES: the version of the code that computes runs."""
+    global _code_hash
+    if _code_hash is None:
+        h = hashlib.sha256()
+        for path in sorted(p for pattern in CODE_SOURCES for p in ROOT.glob(pattern)):
+            h.update(str(path.relative_to(ROOT)).encode() + b"\0" + path.read_bytes() + b"\0")
+        _code_hash = h.hexdigest()[:16]
+    return _code_hash
+
+
 def params_hash(params_dict, engine):
-    """Stable 12-hex-digit hash of all inputs of a run (canonical JSON, SHA-256)."""
-    text = json.dumps({"engine": engine, "params": params_dict}, sort_keys=True)
+    """Stable 12-hex-digit hash of all inputs of a run and of the code that computes it."""
+    text = json.dumps({"engine": engine, "params": params_dict, "code": code_hash()},
+                      sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
