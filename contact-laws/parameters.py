@@ -372,6 +372,15 @@ def derive(p):
                    dt_auto=p.dt is None, extrapolated=extrapolated)
 
 
+def guard_message(step, t, dt, overlap=None):
+    """The error of a run stopped by a numerical guard (overlap in m, None: non-finite)."""
+    what = ("non-finite positions" if overlap is None else
+            f"overlap {overlap:.3g} m > {OVERLAP_LIMIT} R")
+    return (f"step {step}, t = {t:.6g} s: {what}; beyond the small overlaps of Hertz's law: "
+            f"the time step dt = {dt:.4g} s is too large for this impact or the spheres are "
+            "too soft")
+
+
 def initial_positions(p, d):
     """Initial x (m) of the sphere centres: (i-1) d exactly, plus --noise if asked.
 

@@ -144,10 +144,10 @@ def _finish(job, writer, status, k, x, v, intact, rupture_t, front_t, n_reformed
     n = p.n
     if status in (fc.NONFINITE, fc.OVERLAP):
         writer.abort()
-        what = ("non-finite positions" if status == fc.NONFINITE else
-                f"overlap > {parameters.OVERLAP_LIMIT} R")
-        return Outcome(job, error=f"step {k}, t = {k * d.dt:.6g} s: {what}; the time step "
-                                  f"dt = {d.dt:.4g} s is too large for this impact")
+        overlap = None
+        if status == fc.OVERLAP:
+            overlap = -np.min(x[s0 + 1:s0 + n] - x[s0:s0 + n - 1] - 2.0 * p.radius)
+        return Outcome(job, error=parameters.guard_message(k, k * d.dt, d.dt, overlap))
     result = outcome.RunResult(
         steps=int(k), t_end=k * d.dt,
         ended_by="collapsed" if status == fc.COLLAPSED else "time_limit",

@@ -15,6 +15,13 @@ The force laws are the numpy functions of contact-laws/ compiled by numba
 of truth. Many chains are integrated in one call (a batch); events and
 snapshots go to fixed-size buffers that the Python side flushes to disk
 between calls, so memory stays O(n) however long the run.
+
+Speed (none of it changes a value): error_model="numpy" (no ZeroDivision
+test before every division, IEEE results as numpy gives them) and the laws
+inlined; one pass over the bridges per step, with the events written in the
+order above (ruptures in the pass; re-forming, front and contact events,
+rare, by short extra passes on the steps that have some); one division per
+bridge for the front test, skipped while a force still equals its F(0).
 """
 import hashlib
 import os
@@ -43,8 +50,9 @@ import numpy as np  # noqa: E402
 
 numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]  # if numba was imported earlier
 
-cap_force = numba.njit(cache=True)(capillary.separated_kernel)
-contact_force = numba.njit(cache=True)(hertz.contact_kernel)
+OPTS = dict(cache=True, error_model="numpy")
+cap_force = numba.njit(inline="always", **OPTS)(capillary.separated_kernel)
+contact_force = numba.njit(inline="always", **OPTS)(hertz.contact_kernel)
 
 # chain status
 RUNNING, COLLAPSED, TIME_LIMIT, NONFINITE, OVERLAP = range(5)
@@ -58,7 +66,7 @@ I_LAW, I_TWO_SIDED, I_REFORM, I_SNAP_EVERY = range(4)
 N_IPAR = 4
 
 
-@numba.njit(cache=True)
+@numba.njit(**OPTS)
 def _event(ev_i, ev_f, count, chain, step, kind, bridge, eps_index, t, xl, xr):
     ev_i[count, 0] = chain
     ev_i[count, 1] = step
@@ -71,10 +79,21 @@ def _event(ev_i, ev_f, count, chain, step, kind, bridge, eps_index, t, xl, xr):
     return count + 1
 
 
-@numba.njit(cache=True)
-def advance(s_off, b_off, fpar, ipar, coeffs, tables, eps,
-            x, v, intact, contact, s_prev, f0, reached, front_t, rupture_t,
-            step, status, n_reformed, work_s, work_f,
+@numba.njit(**OPTS)
+def _snapshot(snap_i, snap_f, snap_x, snap_v, n_snap, n_rows, c, k, t, x, v, s0, n):
+    snap_i[n_snap, 0] = c
+    snap_i[n_snap, 1] = k
+    snap_i[n_snap, 2] = n_rows
+    snap_f[n_snap] = t
+    for j in range(n):
+        snap_x[n_rows + j] = x[s0 + j]
+        snap_v[n_rows + j] = v[s0 + j]
+    return n_snap + 1, n_rows + n
+
+
+@numba.njit(**OPTS)
+def advance(s_off, b_off, fpar, ipar, coeffs, tables, eps, x, v, intact, contact, s_prev, f0,
+            reached, front_t, rupture_t, step, status, n_reformed, work_s, work_f,
             ev_i, ev_f, snap_i, snap_f, snap_x, snap_v, max_steps):
     """Advance every running chain of the batch by up to `max_steps` steps.
 
@@ -83,6 +102,14 @@ def advance(s_off, b_off, fpar, ipar, coeffs, tables, eps,
     overflow in the next step; call again to continue.
     """
     n_eps = eps.size
+    last = n_eps - 1
+    ascending = True
+    for e in range(1, n_eps):
+        if not eps[e] > eps[e - 1]:
+            ascending = False
+    eps_min = eps[0]
+    for e in range(n_eps):
+        eps_min = min(eps_min, eps[e])
     n_ev = 0
     n_snap = 0
     n_rows = 0
@@ -93,6 +120,12 @@ def advance(s_off, b_off, fpar, ipar, coeffs, tables, eps,
         b0 = b_off[c]
         n = s_off[c + 1] - s0
         nb = n - 1
+        cc = coeffs[c]
+        table = tables[c]
+        S = work_s[:nb]
+        force = work_f[:nb]
+        reform = ipar[c, I_REFORM] != 0
+        reformed = np.empty(nb if reform else 0, np.int64)  # bridges re-formed in a step
         dt = fpar[c, F_DT]
         two_r = fpar[c, F_TWO_R]
         s_r = fpar[c, F_S_R]
@@ -104,12 +137,11 @@ def advance(s_off, b_off, fpar, ipar, coeffs, tables, eps,
         overlap_limit = fpar[c, F_OVERLAP]
         law = ipar[c, I_LAW]
         two_sided = ipar[c, I_TWO_SIDED] != 0
-        reform = ipar[c, I_REFORM] != 0
         snap_every = ipar[c, I_SNAP_EVERY]
-        cc = coeffs[c]
-        table = tables[c]
-        S = work_s[:nb]
-        force = work_f[:nb]
+        unreached = 0  # bridges not reached at the last eps
+        for i in range(nb):
+            if not reached[last, b0 + i]:
+                unreached += 1
         for _ in range(max_steps):
             if (n_ev + nb * (n_eps + 4) > ev_i.shape[0] or n_snap + 2 > snap_i.shape[0]
                     or n_rows + 2 * n > snap_x.size):
@@ -119,13 +151,13 @@ def advance(s_off, b_off, fpar, ipar, coeffs, tables, eps,
             bad = False
             for i in range(nb):
                 S[i] = x[s0 + i + 1] - x[s0 + i] - two_r
-                if not np.isfinite(S[i]):
-                    status[c] = NONFINITE
-                    bad = True
-                elif -S[i] > overlap_limit:
-                    status[c] = OVERLAP
-                    bad = True
-            if bad:
+                bad |= not (np.isfinite(S[i]) and -S[i] <= overlap_limit)
+            if bad:  # the last offending bridge decides the status
+                for i in range(nb):
+                    if not np.isfinite(S[i]):
+                        status[c] = NONFINITE
+                    elif -S[i] > overlap_limit:
+                        status[c] = OVERLAP
                 break
             if k == 0:
                 for i in range(nb):
@@ -133,92 +165,79 @@ def advance(s_off, b_off, fpar, ipar, coeffs, tables, eps,
                         n_ev = _event(ev_i, ev_f, n_ev, c, k, CUT, i, -1, 0.0,
                                       x[s0 + i], x[s0 + i + 1])
                     s_prev[b0 + i] = S[i]
-            all_reached = True
+            front_active = unreached > 0
+            n_reform = 0
+            front_hit = False
+            contact_change = False
+            finished = True
             for i in range(nb):
                 bi = b0 + i
-                if S[i] > 0:
-                    fc = cap_force(S[i], law, cc, table)
-                else:
-                    fc = f_contact
+                s_i = S[i]
+                fcap = cap_force(s_i, law, cc, table) if s_i > 0 else f_contact
                 if k == 0:
-                    f0[bi] = fc
-                if intact[bi] and S[i] > s_r:
+                    f0[bi] = fcap
+                if intact[bi] and s_i > s_r:
                     if k > 0:
-                        frac = (s_r - s_prev[bi]) / (S[i] - s_prev[bi])
+                        frac = (s_r - s_prev[bi]) / (s_i - s_prev[bi])
                         rupture_t[bi] = (k - 1 + frac) * dt
                     else:
                         rupture_t[bi] = 0.0
                     intact[bi] = False
                     n_ev = _event(ev_i, ev_f, n_ev, c, k, RUPTURE, i, -1, rupture_t[bi],
                                   x[s0 + i], x[s0 + i + 1])
-                force[i] = fc
-            if reform:
-                for i in range(nb):
-                    bi = b0 + i
-                    if not intact[bi] and S[i] <= 0:
-                        intact[bi] = True
-                        n_reformed[c] += 1
-                        n_ev = _event(ev_i, ev_f, n_ev, c, k, REFORM, i, -1, t,
-                                      x[s0 + i], x[s0 + i + 1])
-            for i in range(nb):
-                if not intact[b0 + i]:
-                    force[i] = 0.0
-                if not reached[n_eps - 1, b0 + i]:
-                    all_reached = False
-            if not all_reached:
+                elif reform and not intact[bi] and s_i <= 0:
+                    intact[bi] = True
+                    n_reformed[c] += 1
+                    reformed[n_reform] = i
+                    n_reform += 1
+                if not intact[bi]:
+                    fcap = 0.0
+                if front_active and fcap != f0[bi] and not (ascending and reached[last, bi]):
+                    ratio = fcap / f0[bi]
+                    dev = abs(ratio - 1.0) if two_sided else abs(ratio) - 1.0
+                    if dev > eps_min:
+                        for e in range(n_eps):
+                            if not reached[e, bi] and dev > eps[e]:
+                                reached[e, bi] = True
+                                front_t[e, bi] = t
+                                front_hit = True
+                                if e == last:
+                                    unreached -= 1
+                touching = s_i <= 0
+                if touching != contact[bi]:
+                    contact_change = True
+                if touching:
+                    fcap = fcap + contact_force(-s_i, -(v[s0 + i + 1] - v[s0 + i]), rho, damp)
+                elif intact[bi]:
+                    finished = False
+                force[i] = fcap
+            for r in range(n_reform):  # after every rupture of the step
+                i = reformed[r]
+                n_ev = _event(ev_i, ev_f, n_ev, c, k, REFORM, i, -1, t, x[s0 + i], x[s0 + i + 1])
+            if front_hit:  # events by eps, then bridge
                 for e in range(n_eps):
                     for i in range(nb):
-                        bi = b0 + i
-                        if reached[e, bi]:
-                            continue
-                        ratio = force[i] / f0[bi]
-                        dev = abs(ratio - 1.0) if two_sided else abs(ratio) - 1.0
-                        if dev > eps[e]:
-                            reached[e, bi] = True
-                            front_t[e, bi] = t
+                        if reached[e, b0 + i] and front_t[e, b0 + i] == t:
                             n_ev = _event(ev_i, ev_f, n_ev, c, k, FRONT, i, e, t,
                                           x[s0 + i], x[s0 + i + 1])
-            for i in range(nb):
-                bi = b0 + i
-                touching = S[i] <= 0
-                if touching != contact[bi]:
-                    contact[bi] = touching
-                    n_ev = _event(ev_i, ev_f, n_ev, c, k,
-                                  CONTACT_START if touching else CONTACT_END, i, -1, t,
-                                  x[s0 + i], x[s0 + i + 1])
-            for i in range(nb):
-                if S[i] <= 0:
-                    xi_dot = -(v[s0 + i + 1] - v[s0 + i])
-                    force[i] = force[i] + contact_force(-S[i], xi_dot, rho, damp)
+            if contact_change:
+                for i in range(nb):
+                    bi = b0 + i
+                    touching = S[i] <= 0
+                    if touching != contact[bi]:
+                        contact[bi] = touching
+                        n_ev = _event(ev_i, ev_f, n_ev, c, k,
+                                      CONTACT_START if touching else CONTACT_END, i, -1, t,
+                                      x[s0 + i], x[s0 + i + 1])
             if k % snap_every == 0:
-                snap_i[n_snap, 0] = c
-                snap_i[n_snap, 1] = k
-                snap_i[n_snap, 2] = n_rows
-                snap_f[n_snap] = t
-                n_snap += 1
-                for j in range(n):
-                    snap_x[n_rows + j] = x[s0 + j]
-                    snap_v[n_rows + j] = v[s0 + j]
-                n_rows += n
-            finished = True
-            for i in range(nb):
-                if intact[b0 + i] and S[i] > 0:
-                    finished = False
-                    break
+                n_snap, n_rows = _snapshot(snap_i, snap_f, snap_x, snap_v, n_snap, n_rows, c, k,
+                                           t, x, v, s0, n)
             if finished or t >= t_max:
                 status[c] = COLLAPSED if finished else TIME_LIMIT
                 if k % snap_every != 0:
-                    snap_i[n_snap, 0] = c
-                    snap_i[n_snap, 1] = k
-                    snap_i[n_snap, 2] = n_rows
-                    snap_f[n_snap] = t
-                    n_snap += 1
-                    for j in range(n):
-                        snap_x[n_rows + j] = x[s0 + j]
-                        snap_v[n_rows + j] = v[s0 + j]
-                    n_rows += n
+                    n_snap, n_rows = _snapshot(snap_i, snap_f, snap_x, snap_v, n_snap, n_rows, c,
+                                               k, t, x, v, s0, n)
                 break
-            # NewtonIntegrator: interior spheres only (the ends are fixed)
             for j in range(1, n - 1):
                 f = force[j] - force[j - 1]
                 if f != 0.0:

@@ -155,10 +155,11 @@ class RunWriter:
         self._events = open(self.tmp / "events.csv", "w")
         self._events.write(",".join(EVENT_COLUMNS) + "\n")
         raw = open(self.tmp / "snapshots.csv.gz", "wb")
-        # mtime=0 and no file name in the gzip header: same inputs, same bytes
+        # mtime=0 and no file name in the gzip header: same inputs, same bytes; level 1
+        # compresses 4x faster than 6 for a 30 % larger file (writing cost as much as computing)
         self._snap_raw = raw
         self._snap = io.TextIOWrapper(gzip.GzipFile(filename="", mode="wb", fileobj=raw,
-                                                    compresslevel=6, mtime=0))
+                                                    compresslevel=1, mtime=0))
         self._snap.write(",".join(SNAPSHOT_COLUMNS) + "\n")
         self.committed = False
 

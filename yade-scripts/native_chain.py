@@ -433,10 +433,8 @@ class NativeMonitor:
         x = np.array(yade._utils.coordsAndDisplacements(0)[0])
         S = x[1:] - x[:-1] - self.two_r
         if not np.all(np.isfinite(S)) or -S.min() > self.overlap_limit:
-            self.error = (f"step {k}, t = {t:.6g} s: "
-                          + ("non-finite positions" if not np.all(np.isfinite(S)) else
-                             f"overlap {-S.min():.3g} m > {parameters.OVERLAP_LIMIT} R")
-                          + f"; the time step dt = {dt:.4g} s is too large for this impact")
+            finite = bool(np.all(np.isfinite(S)))
+            self.error = parameters.guard_message(k, t, dt, -S.min() if finite else None)
             self._stop(k, "error")
             return
         if k == 0 or not self._front_done:  # the front needs every force YADE applies
