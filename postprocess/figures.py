@@ -99,9 +99,12 @@ def replace_into(path, write):
 def save(fig, out, stem):
     """fig as out/stem.png and out/stem.pdf (atomically); closes fig; returns the paths."""
     paths = []
+    # no creation date in the files: the same results give the same bytes
+    meta = {"png": {"Software": None}, "pdf": {"CreationDate": None, "Producer": None}}
     for ext in ("png", "pdf"):
         paths.append(replace_into(Path(out) / f"{stem}.{ext}",
-                                  lambda tmp: fig.savefig(tmp, format=ext, bbox_inches="tight")))
+                                  lambda tmp: fig.savefig(tmp, format=ext, bbox_inches="tight",
+                                                          metadata=meta[ext])))
     plt.close(fig)
     return paths
 
