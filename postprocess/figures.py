@@ -24,11 +24,9 @@ naming what is missing; the exit status is 1 when no figure could be made
 import argparse
 import json
 import math
-import os
 import sys
 import time
 import traceback
-import uuid
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,22 +76,6 @@ def note(msg):
 
 # --- output, written atomically -------------------------------------------------------------
 
-def _temp(path):
-    path = Path(path)
-    return path.with_name(f".{path.stem}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}{path.suffix}")
-
-
-def replace_into(path, write):
-    """Call write(tmp) for a temporary sibling of path, then rename it onto path."""
-    path = Path(path)
-    tmp = _temp(path)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
 
 
 def save(fig, out, stem):
@@ -102,7 +84,7 @@ def save(fig, out, stem):
     # no creation date in the files: the same results give the same bytes
     meta = {"png": {"Software": None}, "pdf": {"CreationDate": None, "Producer": None}}
     for ext in ("png", "pdf"):
-        paths.append(replace_into(Path(out) / f"{stem}.{ext}",
+        paths.append(runio.atomic_write(Path(out) / f"{stem}.{ext}",
                                   lambda tmp: fig.savefig(tmp, format=ext, bbox_inches="tight",
                                                           metadata=meta[ext])))
     plt.close(fig)
@@ -801,7 +783,7 @@ def main(argv=None):
             continue
         if name == "fig2":
             result, fit = result
-            replace_into(args.out / "fig2_fit.json",
+            runio.atomic_write(args.out / "fig2_fit.json",
                          lambda tmp: tmp.write_text(json.dumps(fit, indent=2) + "\n"))
             result = result + [args.out / "fig2_fit.json"]
             note(f"fig2: fit {FIT_MODEL} on {fit['n_points']} runs with L1 <= "

@@ -8,7 +8,6 @@ the time is stamped in µs.
 """
 import os
 import shutil
-import uuid
 from pathlib import Path
 
 import matplotlib
@@ -19,23 +18,13 @@ import numpy as np  # noqa: E402
 from matplotlib import animation  # noqa: E402
 
 import figures_run  # noqa: E402
+import runio  # noqa: E402
 
 UM, US = 1e6, 1e6
 DPI = 100   # 1200 x 220 pixels (even, as H.264 wants)
 FFMPEG = "/usr/bin/ffmpeg"
 
 
-def replace_into(path, write):
-    """Call write(tmp) for a temporary sibling of path, then rename it onto path."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}{path.suffix}")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
 
 
 def ffmpeg_available():
@@ -112,12 +101,12 @@ def make_movie(chain, out, stem, frames=200, fps=20, mp4=True, hold_s=1.5):
         return []
 
     anim = animation.FuncAnimation(fig, draw, frames=idx, blit=False, repeat=False)
-    paths = [replace_into(Path(out) / f"{stem}.gif",
+    paths = [runio.atomic_write(Path(out) / f"{stem}.gif",
                           lambda tmp: anim.save(tmp, writer=animation.PillowWriter(fps=fps),
                                                 dpi=DPI))]
     if mp4:
         if ffmpeg_available():
-            paths.append(replace_into(
+            paths.append(runio.atomic_write(
                 Path(out) / f"{stem}.mp4",
                 lambda tmp: anim.save(tmp, writer=animation.FFMpegWriter(
                     fps=fps, codec="h264", extra_args=["-pix_fmt", "yuv420p"]), dpi=DPI)))

@@ -8,7 +8,6 @@ directory may also hold runs of older parameter sets), writes those rows to
 <report>/data/<study>.csv -- the files every traced number of the report
 refers to -- and saves figures into the report directory.
 """
-import os
 import sys
 import time
 from pathlib import Path
@@ -132,13 +131,8 @@ class Context:
     def save(self, fig, stem):
         """Save a matplotlib figure as <out>/<stem>.png atomically; returns the path."""
         import matplotlib.pyplot as plt
-        path = self.fig(stem)
-        tmp = path.with_name(f".{stem}.tmp-{os.getpid()}.png")
         try:
-            fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
-            os.replace(tmp, path)
+            return runio.atomic_write(self.fig(stem), lambda tmp: fig.savefig(
+                tmp, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None}))
         finally:
-            if tmp.exists():
-                tmp.unlink()
             plt.close(fig)
-        return path

@@ -114,20 +114,26 @@ def _fsync_dir(path):
         os.close(fd)
 
 
-def atomic_write_text(path, text):
-    """Write a text file atomically: temporary file in the same directory, fsync, rename."""
+def atomic_write(path, write):
+    """Create `path` atomically: write(tmp) fills a temporary sibling (same suffix, so
+    writers that go by it still work), which is fsync'ed and renamed onto `path`."""
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
+    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}{path.suffix}")
     try:
-        with open(tmp, "w") as f:
-            f.write(text)
-            f.flush()
+        write(tmp)
+        with open(tmp, "rb+") as f:
             os.fsync(f.fileno())
         os.replace(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()
     _fsync_dir(path.parent)
+    return path
+
+
+def atomic_write_text(path, text):
+    """Write a text file atomically (atomic_write)."""
+    return atomic_write(path, lambda tmp: Path(tmp).write_text(text))
 
 
 def _sha256(path):

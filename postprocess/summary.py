@@ -45,30 +45,30 @@ def front_velocities(front_t_last, length, eps):
     return out
 
 
-def build_summary(params, derived, engine, result, versions, params_hash):
-    """The summary.json dict of a run."""
+def build_summary(params, derived, engine, result, versions, params_hash, notes=(), extra=None):
+    """The summary.json dict of a run; `notes` are added to its notes, `extra` to its fields."""
     eps = list(params.front_eps)
     by_eps = front_velocities(result.front_t[:, -1], derived.length, eps)
     order = np.argsort(result.rupture_t, kind="stable")
     ruptures = [[int(k) + 1, float(result.rupture_t[k])] for k in order
                 if math.isfinite(result.rupture_t[k])]
-    notes = []
+    auto_notes = []
     if params.reform_bridges:
-        notes.append("bridges re-form when their spheres touch (--reform-bridges)")
+        auto_notes.append("bridges re-form when their spheres touch (--reform-bridges)")
     if derived.extrapolated:
-        notes.append("Bagheri law extrapolated outside its fit domain")
+        auto_notes.append("Bagheri law extrapolated outside its fit domain")
     if params.noise > 0:
-        notes.append(f"random initial displacements of amplitude {params.noise:g} m, "
+        auto_notes.append(f"random initial displacements of amplitude {params.noise:g} m, "
                      f"seed {params.seed}")
     if params.naive_spacing:
-        notes.append("naive spacing (--naive-spacing): no exact initial equilibrium, every "
+        auto_notes.append("naive spacing (--naive-spacing): no exact initial equilibrium, every "
                      "sphere feels a rounding-error force at t = 0")
     if params.n > LONG_CHAIN:
-        notes.append(f"long chain (n > {LONG_CHAIN}): the uniform chain is an unstable "
+        auto_notes.append(f"long chain (n > {LONG_CHAIN}): the uniform chain is an unstable "
                      "equilibrium, any noise may break it before the front arrives "
                      "(SPEC.md section 10)")
     if result.ended_by == "time_limit":
-        notes.append(f"stopped at the time limit t_max = {params.t_max:g} s before the "
+        auto_notes.append(f"stopped at the time limit t_max = {params.t_max:g} s before the "
                      "chain had collapsed")
     return {
         "schema_version": runio.SUMMARY_SCHEMA_VERSION,
@@ -107,11 +107,12 @@ def build_summary(params, derived, engine, result, versions, params_hash):
         "rupture": params.rupture,
         "reform_bridges": params.reform_bridges,
         "extrapolated": derived.extrapolated,
-        "notes": notes,
+        "notes": auto_notes + list(notes),
         "wall_time_s": float(result.wall_time_s),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "versions": versions,
         "params": params.to_dict(),
+        **(extra or {}),
     }
 
 
@@ -125,13 +126,14 @@ def default_out(params, engine):
     return runio.ROOT / "runs" / runio.run_name(params.to_dict(), engine)
 
 
-def finalize(writer, params, derived, engine, result, versions, picture=False):
+def finalize(writer, params, derived, engine, result, versions, picture=False, notes=(),
+             extra=None):
     """Write final.csv, summary.json (and final.png), commit the run directory.
 
-    Returns the summary dict.
+    Returns the summary dict (`notes` and `extra` as in build_summary).
     """
     summary = build_summary(params, derived, engine, result, versions,
-                            runio.params_hash(params.to_dict(), engine))
+                            runio.params_hash(params.to_dict(), engine), notes, extra)
     frag = fragments.fragment_ids(result.intact)
     if picture:
         import figures_run

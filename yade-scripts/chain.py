@@ -37,6 +37,7 @@ from errors import NumericalError, ParameterError  # noqa: E402
 
 O = yade.Omega()
 ENGINE = "yade"
+ENGINE_SLOT = "_bridge_engine"  # the name PyRunner evaluates
 PROG = "yade -n -x yade-scripts/chain.py"
 DESCRIPTION = __doc__.split("\n\n")[2].replace("\n", " ")
 
@@ -58,7 +59,7 @@ def build_scene(params, derived, x0, vtk_every=0, vtk_prefix=None):
         O.bodies.append(body)
     O.dt = derived.dt
     engines = [ForceResetter(),
-               PyRunner(command="_bridge_engine.step()", iterPeriod=1, initRun=True,
+               PyRunner(command=ENGINE_SLOT + ".step()", iterPeriod=1, initRun=True,
                         label="bridges"),
                NewtonIntegrator(damping=0.0, gravity=(0, 0, 0))]
     if vtk_every:
@@ -69,45 +70,43 @@ def build_scene(params, derived, x0, vtk_every=0, vtk_prefix=None):
 
 def attach(engine):
     """Make `engine` the one PyRunner calls (PyRunner evaluates a name)."""
-    builtins._bridge_engine = engine
+    setattr(builtins, ENGINE_SLOT, engine)
 
 
-def main(argv):
-    try:
-        params, output = parameters.parse_args(argv, PROG, DESCRIPTION)
-        derived = parameters.derive(params)
-        out = Path(output.out) if output.out else outcome.default_out(params, ENGINE)
-        parameters.check_writable(out)
-    except ParameterError as exc:
-        parameters.fail(exc)
-        return 2
-    # yade-batch starts jobs without -n but also without a display
-    gui = not yade.runtime.opts.nogui and yade.runtime.hasDisplay and "YADE_BATCH" not in os.environ
-    print(f"time step dt = {derived.dt:.6g} s ({'auto: Hertz contact time / ' + str(parameters.DT_FRACTION) if derived.dt_auto else 'given'}), "
-          f"effective alpha = {derived.alpha:.9g}", flush=True)
-    writer = runio.RunWriter(out)
-    build_scene(params, derived, parameters.initial_positions(params, derived),
-                output.vtk_every, writer.vtk_dir / "chain-" if output.vtk_every else None)
-    versions = runio.versions(yade=yade.config.version)
+def want_gui():
+    """Show the GUI? Not with -n, and not under yade-batch (no -n, but no display either)."""
+    return not yade.runtime.opts.nogui and yade.runtime.hasDisplay and \
+        "YADE_BATCH" not in os.environ
 
+
+def finisher(writer, out, finalize):
+    """The end of a run: finalize(engine) writes it and returns the summary, printed here.
+
+    Any failure (a numerical guard, an exception kept by the engine) aborts
+    the writer and marks the engine failed; nothing unwinds into YADE's loop.
+    """
     def finish(engine):
         try:
-            s = outcome.finalize(writer, params, derived, ENGINE, engine.result(), versions,
-                                 output.picture)
-            print(outcome.describe(s, out), flush=True)
+            print(outcome.describe(finalize(engine), out), flush=True)
         except Exception as exc:  # in YADE's loop: report, never unwind into C++
             writer.abort()
             kind = "numerical" if isinstance(exc, NumericalError) else type(exc).__name__
             print(f"error: {kind}: {exc}; nothing written", file=sys.stderr, flush=True)
             engine.failed = True
+    return finish
 
-    engine = BridgeEngine(params, derived, writer, snapshot_every=output.snapshot_every,
-                          on_finish=finish if gui else None)
+
+def run_to_end(engine, writer, finish):
+    """Run YADE until `engine` (in the PyRunner slot) has ended; the exit status.
+
+    With the GUI it returns None at once: the run finishes, and `finish`
+    writes, in YADE's loop while the user watches.
+    """
     engine.failed = False
     attach(engine)
-    if gui:
-        # the GUI keeps the prompt: the run finishes (and writes) in YADE's loop
+    if want_gui():
         from yade import qt
+        engine.on_finish = finish
         qt.View()
         O.run()
         return None
@@ -124,6 +123,29 @@ def main(argv):
         return 3
     finish(engine)
     return 3 if engine.failed else 0
+
+
+def main(argv):
+    try:
+        params, output = parameters.parse_args(argv, PROG, DESCRIPTION)
+        derived = parameters.derive(params)
+        out = Path(output.out) if output.out else outcome.default_out(params, ENGINE)
+        parameters.check_writable(out)
+    except ParameterError as exc:
+        parameters.fail(exc)
+        return 2
+    dt_source = (f"auto: Hertz contact time / {parameters.DT_FRACTION}" if derived.dt_auto
+                 else "given")
+    print(f"time step dt = {derived.dt:.6g} s ({dt_source}), "
+          f"effective alpha = {derived.alpha:.9g}", flush=True)
+    writer = runio.RunWriter(out)
+    build_scene(params, derived, parameters.initial_positions(params, derived),
+                output.vtk_every, writer.vtk_dir / "chain-" if output.vtk_every else None)
+    versions = runio.versions(yade=yade.config.version)
+    finish = finisher(writer, out, lambda engine: outcome.finalize(
+        writer, params, derived, ENGINE, engine.result(), versions, output.picture))
+    engine = BridgeEngine(params, derived, writer, snapshot_every=output.snapshot_every)
+    return run_to_end(engine, writer, finish)
 
 
 if __name__ == "__main__":

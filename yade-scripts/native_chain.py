@@ -116,8 +116,6 @@ Then ended_by is "settled"; else the run ends at --t-max (ended_by
 how many fragments there were then (the cascade's own outcome, before the
 merging), and the first time all existing bridges were in contact at once.
 """
-import builtins
-import contextlib
 import dataclasses
 import inspect
 import math
@@ -150,6 +148,7 @@ import hertz  # noqa: E402
 import parameters  # noqa: E402
 import runio  # noqa: E402
 import summary as outcome  # noqa: E402
+import chain  # noqa: E402
 from errors import NumericalError, ParameterError  # noqa: E402
 
 O = yade.Omega()
@@ -249,7 +248,7 @@ def build_scene(params, derived, x0, contact, cut=(0,), vtk_every=0, vtk_prefix=
                            [Law2_ScGeom_ViscElCapPhys_Basic(label="capLaw")], label="interactions")
     O.dt = derived.dt
     engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()]), loop,
-               PyRunner(command="_native_monitor.step()", iterPeriod=1, initRun=True,
+               PyRunner(command=chain.ENGINE_SLOT + ".step()", iterPeriod=1, initRun=True,
                         label="monitor"),
                NewtonIntegrator(damping=0.0, gravity=(0, 0, 0))]
     if vtk_every:
@@ -276,11 +275,6 @@ def build_scene(params, derived, x0, contact, cut=(0,), vtk_every=0, vtk_prefix=
     for b in cut:
         O.interactions.erase(b, b + 1)
     return loop
-
-
-def attach(monitor):
-    """Make `monitor` the one PyRunner calls (PyRunner evaluates a name)."""
-    builtins._native_monitor = monitor
 
 
 # --- the monitor ----------------------------------------------------------------------------
@@ -591,29 +585,11 @@ def native_notes(params, monitor):
     return notes
 
 
-@contextlib.contextmanager
-def _extra_notes(notes, info):
-    """Let summary.finalize build the summary, then add the native notes and block."""
-    original = outcome.build_summary
-
-    def build(*args, **kwargs):
-        s = original(*args, **kwargs)
-        s["notes"] = [note for note in s["notes"] if "(--reform-bridges)" not in note] + notes
-        s["native"] = info
-        return s
-
-    outcome.build_summary = build
-    try:
-        yield
-    finally:
-        outcome.build_summary = original
-
-
 def finalize(writer, params, derived, monitor, versions, picture=False):
-    """summary.finalize with the native notes; returns the summary dict."""
-    with _extra_notes(native_notes(params, monitor), monitor.native_info()):
-        return outcome.finalize(writer, params, derived, ENGINE, monitor.result(), versions,
-                                picture)
+    """summary.finalize with the native notes and block; returns the summary dict."""
+    return outcome.finalize(writer, params, derived, ENGINE, monitor.result(), versions, picture,
+                            notes=native_notes(params, monitor),
+                            extra={"native": monitor.native_info()})
 
 
 def main(argv):
@@ -626,7 +602,6 @@ def main(argv):
     except ParameterError as exc:
         parameters.fail(exc)
         return 2
-    gui = not yade.runtime.opts.nogui and yade.runtime.hasDisplay and "YADE_BATCH" not in os.environ
     print(f"time step dt = {derived.dt:.6g} s, effective alpha = {derived.alpha:.9g}, "
           f"YADE CapillarType {YADE_LAWS[params.capillary]}, tc = {contact.tc:.6g} s, "
           f"en = {contact.en:.6g}", flush=True)
@@ -635,38 +610,10 @@ def main(argv):
                 vtk_every=output.vtk_every,
                 vtk_prefix=writer.vtk_dir / "chain-" if output.vtk_every else None)
     versions = runio.versions(yade=yade.config.version)
-
-    def finish(monitor):
-        try:
-            s = finalize(writer, params, derived, monitor, versions, output.picture)
-            print(outcome.describe(s, out), flush=True)
-        except Exception as exc:  # in YADE's loop: report, never unwind into C++
-            writer.abort()
-            kind = "numerical" if isinstance(exc, NumericalError) else type(exc).__name__
-            print(f"error: {kind}: {exc}; nothing written", file=sys.stderr, flush=True)
-            monitor.failed = True
-
-    monitor = NativeMonitor(params, derived, contact, writer, snapshot_every=output.snapshot_every,
-                            on_finish=finish if gui else None)
-    attach(monitor)
-    if gui:
-        from yade import qt
-        qt.View()
-        O.run()
-        return None
-    try:
-        O.run()
-        O.wait()
-    except KeyboardInterrupt:
-        writer.abort()
-        print("interrupted: nothing written", file=sys.stderr)
-        return 130
-    if not monitor.done:
-        writer.abort()
-        print("error: run stopped before the end; nothing written", file=sys.stderr)
-        return 3
-    finish(monitor)
-    return 3 if monitor.failed else 0
+    finish = chain.finisher(writer, out, lambda monitor: finalize(
+        writer, params, derived, monitor, versions, output.picture))
+    monitor = NativeMonitor(params, derived, contact, writer, snapshot_every=output.snapshot_every)
+    return chain.run_to_end(monitor, writer, finish)
 
 
 if __name__ == "__main__":
