@@ -29,7 +29,7 @@ SWEEP_ARGS = $(SWEEP) --engine $(ENGINE) --alphas "$(ALPHAS)" --ns "$(NS)" \
              $(if $(DASK_SCHEDULER),--scheduler $(DASK_SCHEDULER)) $(if $(JOBS),--jobs $(JOBS)) $(ARGS)
 
 .PHONY: help deps test run chain sweep aggregate batch-table paper figures crosscheck report \
-        report-check clean
+        report-check bench clean
 
 help:  ## this list
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
@@ -82,6 +82,9 @@ report: deps  ## comparison report: report/index.html (self-contained) + report/
 
 report-check:  ## load report/index.html in headless Chromium: no console errors, not blank
 	$(PY) postprocess/report_check.py --page report/index.html
+
+bench: deps  ## benchmarks (about 4 min; ARGS=--quick about 1.5 min): bench/results.md, results.json
+	$(PY) bench/bench.py $(ARGS)
 
 clean:  ## remove run directories and the generated report (results/ and figures/ are kept)
 	rm -rf runs report

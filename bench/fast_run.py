@@ -1,0 +1,64 @@
+"""One fast-engine chain in its own process, for timings and peak memory.
+
+    /usr/bin/python3 bench/fast_run.py --n 32 --alpha 2 [--out DIR]
+
+Imports the fast engine, compiles or loads its kernel (fastbatch.warm_up,
+timed: set NUMBA_CACHE_DIR to an empty directory for a cold compile), runs
+the chain with fastbatch.run_batch as fast-engine/chain_fast.py does, and
+prints `RESULT-JSON:{...}`: the compile/load time, the kernel time (the
+summary's wall_time_s), the run time including output, the step count,
+the peak RSS of the process (VmHWM, bench/rss.py) and the size of the
+snapshot file.
+"""
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+BENCH = Path(__file__).resolve().parent
+ROOT = BENCH.parent
+for sub in ("contact-laws", "postprocess", "fast-engine", "bench"):
+    if str(ROOT / sub) not in sys.path:
+        sys.path.insert(0, str(ROOT / sub))
+
+import numba_cache  # noqa: E402
+import parameters  # noqa: E402
+from rss import peak_rss_kb  # noqa: E402
+
+numba_cache.configure()  # before fastchain is imported
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--n", type=int, default=32)
+    ap.add_argument("--alpha", type=float, default=2.0)
+    ap.add_argument("--snapshot-every", type=int, default=200)
+    ap.add_argument("--out", default=None, help="keep the run directory here")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    import fastbatch
+    imported = time.perf_counter() - t0
+    compile_s = fastbatch.warm_up()
+    p = parameters.make(n=args.n, alpha=args.alpha)
+    d = parameters.derive(p)
+    with tempfile.TemporaryDirectory(prefix="bench-fast-") as tmp:
+        out = Path(args.out) if args.out else Path(tmp) / "run"
+        t0 = time.perf_counter()
+        (res,) = fastbatch.run_batch([fastbatch.Job(p, d, parameters.OutputOptions(
+            snapshot_every=args.snapshot_every), out)])
+        total = time.perf_counter() - t0
+        if res.error:
+            raise SystemExit(res.error)
+        snap_bytes = (out / "snapshots.csv.gz").stat().st_size
+    s = res.summary
+    print("RESULT-JSON:" + json.dumps({
+        "engine": "fast", "n": args.n, "alpha": args.alpha, "steps": s["steps"],
+        "import_s": imported, "compile_s": compile_s, "kernel_s": s["wall_time_s"],
+        "total_s": total, "ended_by": s["ended_by"], "snapshot_bytes": snap_bytes,
+        "peak_rss_kb": peak_rss_kb()}), flush=True)
+
+
+if __name__ == "__main__":
+    main()
