@@ -317,13 +317,8 @@ def fig1b(res, out, n, alphas):
         radius = float(row["radius"])
         figures_run.draw_chain(ax, final["x_m"].to_numpy(), final["fragment"].to_numpy(), radius)
         nfrag = int(final["fragment"].max())
-        ax.set_xlim(-2.5 * R * UM, x_max * UM + 2.5 * R * UM)
-        ax.set_ylim(-1.7 * radius * UM, 1.7 * radius * UM)
-        ax.set_aspect("equal")
-        ax.set_yticks([])
-        ax.grid(False)
-        for s in ("left", "right", "top"):
-            ax.spines[s].set_visible(False)
+        figures_run.chain_axes(ax, (-2.5 * R * UM, x_max * UM + 2.5 * R * UM),
+                               (-1.7 * radius * UM, 1.7 * radius * UM))
         ax.set_ylabel(alpha_label(a), rotation=0, ha="right", va="center", fontsize=12)
         ax.text(1.01, 0.5, f"{nfrag} fragments", transform=ax.transAxes, ha="left",
                 va="center", fontsize=11)
@@ -567,13 +562,8 @@ def fig5(res, out, n, alphas, dense_root, every, eps=None, t_us=None):
             info[a] = {"bridge": int(fr["bridge"]), "x_per_um": xp}
         else:
             label = "no front yet"
-        ax.set_xlim(-2.5 * R * UM, x_max * UM + 2.5 * R * UM)
-        ax.set_ylim(-1.6 * R * UM, 3.8 * R * UM)
-        ax.set_aspect("equal")
-        ax.set_yticks([])
-        ax.grid(False)
-        for s in ("left", "right", "top"):
-            ax.spines[s].set_visible(False)
+        figures_run.chain_axes(ax, (-2.5 * R * UM, x_max * UM + 2.5 * R * UM),
+                               (-1.6 * R * UM, 3.8 * R * UM))
         ax.set_ylabel(alpha_label(a), rotation=0, ha="right", va="center", fontsize=12)
         nb = int(np.count_nonzero(~intact))
         ax.text(1.01, 0.5, f"{label}\n{nb} bridge{'s' if nb != 1 else ''} broken",

@@ -22,6 +22,17 @@ def draw_chain(ax, x, fragment, radius, y=0.0, fixed=True):
         ax.plot([x[0] * um, x[-1] * um], [y, y], "kx", ms=5, label="fixed ends")
 
 
+def chain_axes(ax, x_lim, y_lim):
+    """An axis for spheres to scale: limits in µm, equal aspect, only the x axis drawn."""
+    ax.set_xlim(*x_lim)
+    ax.set_ylim(*y_lim)
+    ax.set_aspect("equal")
+    ax.set_yticks([])
+    ax.grid(False)
+    for side in ("left", "right", "top"):
+        ax.spines[side].set_visible(False)
+
+
 def plot_final(x, fragment, radius, path, title):
     """Final configuration (x in m) as a to-scale strip, one colour per fragment."""
     fig, ax = plt.subplots(figsize=(12, 1.9))

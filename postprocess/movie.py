@@ -57,13 +57,8 @@ def make_movie(chain, out, stem, frames=200, fps=20, mp4=True, hold_s=1.5):
     colour_by = chain.final["fragment"].to_numpy()
     n_frag = int(colour_by.max())
     fig, ax = plt.subplots(figsize=(12, 2.2), dpi=DPI)
-    ax.set_xlim(xs[0].min() * UM - 2.5 * R * UM, xs[0].max() * UM + 2.5 * R * UM)
-    ax.set_ylim(-2.0 * R * UM, 4.2 * R * UM)
-    ax.set_aspect("equal")
-    ax.set_yticks([])
-    ax.grid(False)
-    for s in ("left", "right", "top"):
-        ax.spines[s].set_visible(False)
+    figures_run.chain_axes(ax, (xs[0].min() * UM - 2.5 * R * UM, xs[0].max() * UM + 2.5 * R * UM),
+                           (-2.0 * R * UM, 4.2 * R * UM))
     ax.set_xlabel("x (µm)")
     ax.plot([xs[0][0] * UM, xs[0][-1] * UM], [0, 0], "kx", ms=6, zorder=5)
     ax.set_title(f"n = {chain.n}, α = {chain.alpha:.4g}: colour = the fragment each sphere ends "
