@@ -13,10 +13,11 @@ N      ?= 32
 ALPHA  ?= 1.5
 OUT    ?=
 ARGS   ?=
-CHAIN_ARGS = --n $(N) --alpha $(ALPHA) $(if $(OUT),--out $(OUT)) $(ARGS)
+CHAIN_ARGS = --n "$(N)" --alpha "$(ALPHA)" $(if $(OUT),--out "$(OUT)") $(ARGS)
 
 # sweeps:  make [-j2] sweep SWEEP=name ALPHAS="1.1 1.2:1.5:0.1" NS="16 32" ENGINE=fast GRID="theta_deg=10,20"
-SWEEP    ?= paper
+# (no SWEEP: the sweep is named sweep-<hash of its grid>; results/paper.csv is make paper's)
+SWEEP    ?=
 ALPHAS   ?= 1.01:1.30:0.01 1.35:2.0:0.05 2.1:3.0:0.1 3.25:4.5:0.25
 NS       ?= 16 32 64 128 256
 GRID     ?=
@@ -24,7 +25,7 @@ EXECUTOR ?= local
 DASK_SCHEDULER ?=
 JOBS     ?=
 NPROC    := $(shell nproc 2>/dev/null || echo 2)
-SWEEP_ARGS = $(SWEEP) --engine $(ENGINE) --alphas "$(ALPHAS)" --ns "$(NS)" \
+SWEEP_ARGS = $(if $(SWEEP),"$(SWEEP)") --engine $(ENGINE) --alphas "$(ALPHAS)" --ns "$(NS)" \
              $(foreach g,$(GRID),--grid $(g)) --executor $(EXECUTOR) \
              $(if $(DASK_SCHEDULER),--scheduler $(DASK_SCHEDULER)) $(if $(JOBS),--jobs $(JOBS)) $(ARGS)
 
@@ -49,20 +50,22 @@ test: deps  ## run the test suite (pytest on /usr/bin/python3; no tests = failur
 run: deps  ## the default chain in YADE: n = 32, alpha = 1.5, output in runs/, with a picture
 	$(YADE) -n -x yade-scripts/chain.py --n 32 --alpha 1.5 --picture $(ARGS)
 
-chain: deps  ## one chain on ENGINE=yade|fast with N, ALPHA, OUT and ARGS="--option value ..."
+chain: deps  ## one chain on ENGINE=yade|fast|yade-native with N, ALPHA, OUT and ARGS="--option value ..."
 ifeq ($(ENGINE),yade)
 	$(YADE) -n -x yade-scripts/chain.py $(CHAIN_ARGS)
 else ifeq ($(ENGINE),fast)
-	$(PY) fast-engine/chain_fast.py $(CHAIN_ARGS)
+	$(PY) fast-engine/fast_chain.py $(CHAIN_ARGS)
+else ifeq ($(ENGINE),yade-native)
+	$(YADE) -n -x yade-scripts/native_chain.py $(CHAIN_ARGS)
 else
-	@echo "error: ENGINE: unknown engine '$(ENGINE)' (valid: yade, fast)" >&2; exit 2
+	@echo "error: ENGINE: unknown engine '$(ENGINE)' (valid: yade, fast, yade-native)" >&2; exit 2
 endif
 
-sweep: deps  ## run a parameter grid (resumable; parallel with make -jN); results/$(SWEEP).csv
+sweep: deps  ## run a parameter grid (resumable; parallel with make -jN); results/<SWEEP>.csv
 	$(PY) sweeps/sweep.py run $(SWEEP_ARGS)
 
-aggregate:  ## rebuild results/$(SWEEP).csv from the run directories
-	$(PY) sweeps/sweep.py aggregate $(SWEEP)
+aggregate:  ## rebuild results/$(SWEEP).csv from the run directories of its grid
+	$(PY) sweeps/sweep.py aggregate "$(SWEEP)"
 
 batch-table: deps  ## write results/$(SWEEP).table for yade-batch from the same grid
 	$(PY) sweeps/sweep.py table $(SWEEP_ARGS)
@@ -78,10 +81,10 @@ crosscheck: deps  ## YADE plugin vs fast engine, and dt convergence: results/cro
 	$(PY) postprocess/crosscheck.py --jobs $(or $(JOBS),$(NPROC))
 
 report: deps  ## comparison report: report/index.html (self-contained) + report/report.md
-	$(PY) postprocess/report.py --jobs $(or $(JOBS),$(NPROC))
+	$(PY) postprocess/make_report.py --jobs $(or $(JOBS),$(NPROC))
 
 report-check:  ## load report/index.html in headless Chromium: no console errors, not blank
-	$(PY) postprocess/report_check.py --page report/index.html
+	$(PY) postprocess/check_report.py --page report/index.html
 
 bench: deps  ## benchmarks (about 4 min; ARGS=--quick about 1.5 min): bench/results.md, results.json
 	$(PY) bench/bench.py $(ARGS)
@@ -93,7 +96,6 @@ clean:  ## remove run directories and the generated report (results/ and figures
 DASK            := /usr/bin/dask
 DASK_FILE       ?= $(CURDIR)/runs/dask-scheduler.json
 DASK_WORKERS    ?= $(NPROC)
-DASK_PYTHONPATH := $(CURDIR)/sweeps:$(CURDIR)/contact-laws:$(CURDIR)/postprocess:$(CURDIR)/fast-engine
 DASK_TARGET      = $(if $(DASK_SCHEDULER),$(if $(filter %.json,$(DASK_SCHEDULER)),--scheduler-file $(DASK_SCHEDULER),$(DASK_SCHEDULER)),--scheduler-file $(DASK_FILE))
 .PHONY: dask-scheduler dask-worker
 dask-scheduler: deps  ## start a Dask scheduler here (address in runs/dask-scheduler.json) for EXECUTOR=dask
@@ -101,5 +103,5 @@ dask-scheduler: deps  ## start a Dask scheduler here (address in runs/dask-sched
 	$(DASK) scheduler --no-dashboard --scheduler-file $(DASK_FILE)
 
 dask-worker: deps  ## start DASK_WORKERS single-threaded Dask workers here for DASK_SCHEDULER (default: the file)
-	PYTHONPATH=$(DASK_PYTHONPATH) $(DASK) worker $(DASK_TARGET) --nworkers $(DASK_WORKERS) \
+	$(DASK) worker $(DASK_TARGET) --nworkers $(DASK_WORKERS) \
 	  --nthreads 1 --local-directory $${TMPDIR:-/tmp}/dask-worker-$$(id -u)

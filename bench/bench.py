@@ -18,13 +18,14 @@ of things measured interleaved in this run (A B A B ..., medians):
   sweep    the paper grid (300 runs) with sweeps/sweep.py on 2 cores, and
            runs per second of the batched fast engine.
 
-The fast engine is fast-engine/fastchain.py (through fastbatch.run_batch,
-as chain_fast.py and the sweeps run it). YADE runs are subprocesses
+The fast engine is fast-engine/kernel.py (through batch.run_batch,
+as fast_chain.py and the sweeps run it). YADE runs are subprocesses
 (`yade -n -x bench/...`); times are wall-clock unless a column says CPU
 (process time, which a loaded machine inflates less). --quick: fewer
 repetitions, step caps and a reduced sweep grid.
 """
 import argparse
+import dataclasses
 import json
 import os
 import platform
@@ -37,10 +38,8 @@ import time
 from pathlib import Path
 
 BENCH = Path(__file__).resolve().parent
-ROOT = BENCH.parent
-for sub in ("contact-laws", "postprocess", "fast-engine", "sweeps", "bench"):
-    if str(ROOT / sub) not in sys.path:
-        sys.path.insert(0, str(ROOT / sub))
+sys.path.insert(0, str(BENCH.parent))  # bootstrap: layout.py
+import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 import numba_cache  # noqa: E402
 
@@ -49,7 +48,7 @@ numba_cache.configure()  # bench's compiled kernels (and this run's subprocesses
 import numpy as np  # noqa: E402
 
 import parameters  # noqa: E402
-import runio  # noqa: E402
+import rundir  # noqa: E402
 
 PY = "/usr/bin/python3"
 MARK = "RESULT-JSON:"
@@ -72,7 +71,7 @@ def loadavg():
 def run_json(cmd, env=None, timeout=3600):
     """Run a command that prints RESULT-JSON:{...}; returns the dict (plus process wall)."""
     t0 = time.perf_counter()
-    proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, cwd=ROOT,
+    proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, cwd=layout.ROOT,
                           timeout=timeout, env={**os.environ, **(env or {})})
     wall = time.perf_counter() - t0
     for line in proc.stdout.splitlines():
@@ -190,17 +189,17 @@ def section_profile(args):
 # --- 2. fast engine vs YADE plugin -----------------------------------------------------------
 
 def chain_run(engine, out):
-    """One run of the real command line (chain.py / chain_fast.py); returns its summary."""
-    script = (["yade", "-n", "-x", ROOT / "yade-scripts" / "chain.py"] if engine == "yade"
-              else [PY, ROOT / "fast-engine" / "chain_fast.py"])
+    """One run of the real command line (chain.py / fast_chain.py); returns its summary."""
+    script = (["yade", "-n", "-x", layout.ROOT / "yade-scripts" / "chain.py"] if engine == "yade"
+              else [PY, layout.ROOT / "fast-engine" / "fast_chain.py"])
     t0 = time.perf_counter()
     proc = subprocess.run([str(c) for c in script] + ["--n", "32", "--alpha", "2", "--out",
                                                       str(out)], capture_output=True, text=True,
-                          cwd=ROOT)
+                          cwd=layout.ROOT)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise RuntimeError(f"{engine}: exit {proc.returncode}\n{proc.stderr[-2000:]}")
-    s = runio.read_summary(out)
+    s = rundir.read_summary(out)
     return {"loop_s": s["wall_time_s"], "process_s": wall, "steps": s["steps"]}
 
 
@@ -232,7 +231,7 @@ def section_fast(args):
         chain_run("yade", dirs[0])
         chain_run("fast", dirs[1])
         identical = all(len({(d / name).read_bytes() for d in dirs}) == 1
-                        for name in runio.DATA_FILES)
+                        for name in rundir.DATA_FILES)
         log("cold compile of the fast engine (empty NUMBA_CACHE_DIR)")
         cold = fast(32, env={"NUMBA_CACHE_DIR": str(tmp / "numba-cache-cold")})
     ys, rs = res["yade-plugin"], res["fast"]
@@ -271,33 +270,32 @@ def section_fast(args):
 def output_profile(n, reps):
     """Where the fast engine's time "with output" goes: cProfile of run_batch, in this process.
 
-    The kernel (fastchain.advance, a compiled call cProfile does not see)
+    The kernel (kernel.advance, a compiled call cProfile does not see)
     is the runs' wall_time_s; it is inside run_batch's own time, which is
     reported without it. Milliseconds per run, largest first.
     """
     import cProfile
     import pstats
-    import fastbatch
+    import batch
     log(f"fast engine: profile of a run with output, n = {n}")
     p = parameters.make(n=n, alpha=2.0)
-    d = parameters.derive(p)
-    fastbatch.warm_up()
+    batch.warm_up()
     with tempfile.TemporaryDirectory(prefix="bench-outprof-") as tmp:
-        jobs = lambda i: [fastbatch.Job(p, d, parameters.OutputOptions(),  # noqa: E731
-                                        Path(tmp) / f"r{i}")]
-        fastbatch.run_batch(jobs("warm"))
+        jobs = lambda i: [parameters.RunSpec(  # noqa: E731
+            "fast", p, parameters.OutputOptions(out=str(Path(tmp) / f"r{i}")))]
+        batch.run_batch(jobs("warm"))
         prof, kernel = cProfile.Profile(), 0.0
         t0 = time.perf_counter()
         prof.enable()
         for i in range(reps):
-            (o,) = fastbatch.run_batch(jobs(i))
+            (o,) = batch.run_batch(jobs(i))
             kernel += o.summary["wall_time_s"]
         prof.disable()
         total = time.perf_counter() - t0
     rows = []
     for (f, line, fn), (cc, nc, tt, ct, _) in pstats.Stats(prof).stats.items():
         name = f"{Path(f).name}:{line}({fn})"
-        if fn == "run_batch" and Path(f).name == "fastbatch.py":
+        if fn == "run_batch" and Path(f).name == "batch.py":
             tt -= kernel
             name += " without the kernel"
         rows.append({"function": name, "ms_per_run": tt / reps * 1e3, "calls_per_run": nc / reps})
@@ -316,7 +314,7 @@ def final_state(run_dir):
 
 def section_limit(args):
     """ns per sphere-step: fast engine vs the C and numba reference loops, whole alpha = 2 runs."""
-    import fastbatch
+    import batch
     import reference
     out = {"rows": [], "targets": []}
     build = Path(tempfile.mkdtemp(prefix="bench-build-"))
@@ -327,11 +325,11 @@ def section_limit(args):
         c_fn = None
     finally:
         shutil.rmtree(build, ignore_errors=True)
-    fastbatch.warm_up()
+    batch.warm_up()
     reference.warm_up()
 
     def kernel(p, d, tmp):
-        (res,) = fastbatch.run_batch([fastbatch.Job(p, d, parameters.OutputOptions(), tmp)])
+        (res,) = batch.run_batch([parameters.RunSpec("fast", p, parameters.OutputOptions(out=str(tmp)))])
         x, v = final_state(tmp)
         shutil.rmtree(tmp)
         return {"seconds": res.summary["wall_time_s"], "steps": res.summary["steps"], "x": x, "v": v}
@@ -468,9 +466,11 @@ def _earlier_plugin_run(earlier, n):
 
 def section_sweep(args):
     """The paper grid through sweeps/sweep.py (2 workers), and the batched fast engine."""
-    import fastbatch
+    import batch
     import grids
-    import sweep
+    import engines
+    import executors
+    import layout
     alphas = "1.05:1.3:0.05 1.5 2 3 4.5" if args.quick else grids.PAPER_ALPHAS
     ns = "16 32 64" if args.quick else grids.PAPER_NS
     axes = {"alpha": grids.expand(alphas), "n": grids.expand(ns)}
@@ -479,27 +479,27 @@ def section_sweep(args):
     out = {"grid": {"alphas": alphas, "ns": ns}, "jobs": jobs, "targets": []}
     try:
         name = "bench-paper-grid"
-        points = sweep.build_points(name, "fast", axes, {}, root=root)
+        points = grids.build_points(name, "fast", axes, {}, root=root)
         log(f"sweep: {len(points)} runs, sweeps/sweep.py with {jobs} workers (load {loadavg()})")
         t0 = time.perf_counter()
-        rep = sweep.run_sweep(name, points, jobs=jobs, progress=False, root=root)
+        rep = executors.run_sweep(name, points, jobs=jobs, progress=False, root=root)
         wall = time.perf_counter() - t0
         out.update({"runs": len(points), "done": rep["done"], "failed": len(rep["failed"]),
                     "time_limit": rep["time_limit"], "sweep_wall_s": wall,
                     "sweep_runs_per_s": len(points) / wall})
         shutil.rmtree(root / name, ignore_errors=True)
         # the batched engine alone: one process, the sweep's own batches, same grid
-        fastbatch.warm_up()
+        batch.warm_up()
         log(f"sweep: {len(points)} runs through run_batch in one process")
         busy, t0 = 0.0, time.perf_counter()
         sphere_steps = 0
-        for task in sweep.make_tasks(points, 1):
-            batch = [fastbatch.Job(pt.params, parameters.derive(pt.params), pt.output,
-                                   root / "batch" / Path(pt.out).name) for pt in task]
-            for o in fastbatch.run_batch(batch):
+        for task in engines.make_tasks(points, 1):
+            specs = [dataclasses.replace(pt, output=dataclasses.replace(
+                pt.output, out=str(root / "batch" / Path(pt.out).name))) for pt in task]
+            for o in batch.run_batch(specs):
                 if o.summary:
                     busy += o.summary["wall_time_s"]
-                    sphere_steps += (o.summary["steps"] + 1) * o.job.params.n
+                    sphere_steps += (o.summary["steps"] + 1) * o.spec.params.n
             shutil.rmtree(root / "batch", ignore_errors=True)
         wall1 = time.perf_counter() - t0
         out.update({"batch_wall_s": wall1, "batch_kernel_s": busy,
@@ -586,7 +586,7 @@ def markdown(results):
     if "fast" in s:
         r = s["fast"]["rows"][0]
         lines += ["", f"Fast engine vs YADE plugin, n = 32, α = 2 to the end ({r['steps']} steps; "
-                      f"outputs of chain.py, chain_fast.py and the timed runs bit-identical: "
+                      f"outputs of chain.py, fast_chain.py and the timed runs bit-identical: "
                       f"{fmt(r['outputs_bit_identical'])}). The plugin's run streams its "
                       f"snapshots and events to disk, the fast kernel writes nothing; "
                       f"\"with output\" is both plus writing and committing the run directory "

@@ -2,9 +2,9 @@
 
     /usr/bin/python3 bench/fast_run.py --n 32 --alpha 2 [--out DIR]
 
-Imports the fast engine, compiles or loads its kernel (fastbatch.warm_up,
+Imports the fast engine, compiles or loads its kernel (batch.warm_up,
 timed: set NUMBA_CACHE_DIR to an empty directory for a cold compile), runs
-the chain with fastbatch.run_batch as fast-engine/chain_fast.py does, and
+the chain with batch.run_batch as fast-engine/fast_chain.py does, and
 prints `RESULT-JSON:{...}`: the compile/load time, the kernel time (the
 summary's wall_time_s), the run time including output, the step count,
 the peak RSS of the process (VmHWM, bench/rss.py) and the size of the
@@ -18,16 +18,14 @@ import time
 from pathlib import Path
 
 BENCH = Path(__file__).resolve().parent
-ROOT = BENCH.parent
-for sub in ("contact-laws", "postprocess", "fast-engine", "bench"):
-    if str(ROOT / sub) not in sys.path:
-        sys.path.insert(0, str(ROOT / sub))
+sys.path.insert(0, str(BENCH.parent))  # bootstrap: layout.py
+import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 import numba_cache  # noqa: E402
 import parameters  # noqa: E402
 from rss import peak_rss_kb  # noqa: E402
 
-numba_cache.configure()  # before fastchain is imported
+numba_cache.configure()  # before kernel is imported
 
 
 def main(argv=None):
@@ -38,16 +36,15 @@ def main(argv=None):
     ap.add_argument("--out", default=None, help="keep the run directory here")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    import fastbatch
+    import batch
     imported = time.perf_counter() - t0
-    compile_s = fastbatch.warm_up()
+    compile_s = batch.warm_up()
     p = parameters.make(n=args.n, alpha=args.alpha)
-    d = parameters.derive(p)
     with tempfile.TemporaryDirectory(prefix="bench-fast-") as tmp:
         out = Path(args.out) if args.out else Path(tmp) / "run"
         t0 = time.perf_counter()
-        (res,) = fastbatch.run_batch([fastbatch.Job(p, d, parameters.OutputOptions(
-            snapshot_every=args.snapshot_every), out)])
+        (res,) = batch.run_batch([parameters.RunSpec("fast", p, parameters.OutputOptions(
+            out=str(out), snapshot_every=args.snapshot_every))])
         total = time.perf_counter() - t0
         if res.error:
             raise SystemExit(res.error)

@@ -6,8 +6,8 @@ re-forming), both without event or snapshot buffers:
 - `run_c`: bench/reference.c, built here with gcc -O3 -march=native
   -ffp-contract=off (no FMA contraction: numpy's and numba's rounding);
 - `run_numba`: the same loop in numba on the project's own laws, compiled
-  as the fast engine compiles them (fastchain.cap_force and
-  fastchain.contact_force: inlined, numpy error model), the single source.
+  as the fast engine compiles them (kernel.cap_force and
+  kernel.contact_force: inlined, numpy error model), the single source.
 
 Both return the final state, which bench.py compares bit for bit with the
 fast engine's (same arithmetic in the same order means identical bits), and
@@ -21,12 +21,12 @@ from pathlib import Path
 
 import numba_cache
 
-numba_cache.configure()  # before fastchain: bench's own cache directory
+numba_cache.configure()  # before kernel: bench's own cache directory
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
-import fastchain  # noqa: E402
+import kernel  # noqa: E402
 import parameters  # noqa: E402
 
 BENCH = Path(__file__).resolve().parent
@@ -97,7 +97,7 @@ def run_c(fn, p, d, max_steps=1 << 40):
     return _result(steps, time.perf_counter() - t0, st)
 
 
-cap_force, contact_force = fastchain.cap_force, fastchain.contact_force
+cap_force, contact_force = kernel.cap_force, kernel.contact_force
 
 
 @numba.njit(cache=True, error_model="numpy")

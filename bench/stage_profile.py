@@ -26,17 +26,14 @@ import time
 from pathlib import Path
 
 BENCH = Path(inspect.currentframe().f_code.co_filename).resolve().parent
-ROOT = BENCH.parent
-for sub in ("contact-laws", "postprocess", "yade-scripts"):
-    if str(ROOT / sub) not in sys.path:
-        sys.path.insert(0, str(ROOT / sub))
-sys.path.insert(0, str(BENCH))
+sys.path.insert(0, str(BENCH.parent))  # bootstrap: layout.py
+import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 import yade  # noqa: E402
 
-import chain  # noqa: E402
+import scene  # noqa: E402
 import parameters  # noqa: E402
-import runio  # noqa: E402
+import rundir  # noqa: E402
 
 O = yade.Omega()
 STAMP = "_bench_stamp"
@@ -74,8 +71,8 @@ class Noop:
     """A PyRunner target that does nothing (optionally keeping the thread state)."""
 
     def __init__(self, keep):
-        import bridge_engine
-        self.keeper = bridge_engine._ThreadStateKeeper() if keep else None
+        import monitor
+        self.keeper = monitor.ThreadStateKeeper() if keep else None
 
     def step(self):
         if self.keeper is not None:
@@ -89,7 +86,7 @@ def overheads(p, d, n_steps, reps):
     rows = {"yade_loop": [], "pyrunner_noop": [], "pyrunner_noop_kept": []}
     for _ in range(reps):
         for name in rows:
-            chain.build_scene(p, d, x0)
+            scene.build_chain(p, d, x0)
             if name == "yade_loop":
                 O.engines = [O.engines[0], O.engines[-1]]
                 runner = None
@@ -109,7 +106,7 @@ def main(argv):
                                  description=__doc__.split("\n\n")[1])
     ap.add_argument("--n", type=int, default=32)
     ap.add_argument("--alpha", type=float, default=2.0)
-    ap.add_argument("--engine-file", default=str(ROOT / "yade-scripts" / "bridge_engine.py"))
+    ap.add_argument("--engine-file", default=str(layout.ROOT / "yade-scripts" / "bridge_engine.py"))
     ap.add_argument("--overhead-steps", type=int, default=5000)
     ap.add_argument("--reps", type=int, default=3)
     args = ap.parse_args(argv)
@@ -123,10 +120,10 @@ def main(argv):
         spec = importlib.util.spec_from_file_location("bridge_engine_instrumented", path)
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
-        writer = runio.RunWriter(Path(tmp) / "run")
-        chain.build_scene(p, d, parameters.initial_positions(p, d))
+        writer = rundir.RunWriter(Path(tmp) / "run")
+        scene.build_chain(p, d, parameters.initial_positions(p, d))
         engine = module.BridgeEngine(p, d, writer)
-        chain.attach(engine)
+        scene.attach(engine)
         t0, c0 = time.perf_counter(), time.process_time()
         O.run()
         O.wait()

@@ -23,10 +23,9 @@ import sys
 import time
 from pathlib import Path
 
-ROOT = Path(inspect.currentframe().f_code.co_filename).resolve().parents[1]
-for sub in ("contact-laws", "bench"):
-    if str(ROOT / sub) not in sys.path:
-        sys.path.insert(0, str(ROOT / sub))
+HERE = Path(inspect.currentframe().f_code.co_filename).resolve().parent
+sys.path.insert(0, str(HERE.parent))  # bootstrap: layout.py
+import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 import yade  # noqa: E402
 from yade import utils  # noqa: E402

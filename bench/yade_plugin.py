@@ -3,7 +3,7 @@
     yade -n -x bench/yade_plugin.py --n 32 --alpha 2 [--max-steps K] [--param KEY=VALUE ...]
                                     [--profile STATS] [--out DIR]
 
-Builds the scene exactly as chain.py does (chain.build_scene, chain.attach),
+Builds the scene exactly as chain.py does (scene.build_chain, scene.attach),
 runs O.run() to the end of the cascade (or K steps) with a RunWriter, and
 prints one line `RESULT-JSON:{...}` with the steps, the wall time of the
 loop, microseconds per step (wall and CPU) and the peak RSS of the
@@ -22,19 +22,18 @@ import time
 from pathlib import Path
 
 BENCH = Path(inspect.currentframe().f_code.co_filename).resolve().parent
-ROOT = BENCH.parent
-for sub in ("contact-laws", "postprocess", "yade-scripts", "bench"):
-    if str(ROOT / sub) not in sys.path:
-        sys.path.insert(0, str(ROOT / sub))
+sys.path.insert(0, str(BENCH.parent))  # bootstrap: layout.py
+import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 import yade  # noqa: E402
 
-import chain  # noqa: E402
+import scene  # noqa: E402
 from bridge_engine import BridgeEngine  # noqa: E402
 import parameters  # noqa: E402
-import runio  # noqa: E402
+import provenance  # noqa: E402
+import rundir  # noqa: E402
 from rss import peak_rss_kb  # noqa: E402
-import summary as outcome  # noqa: E402
+import outcome  # noqa: E402
 
 O = yade.Omega()
 
@@ -65,11 +64,11 @@ def run(args):
     p = parameters.make(n=args.n, alpha=args.alpha, t_max=args.t_max, **extra)
     d = parameters.derive(p)
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="bench-yade-")) / "run"
-    writer = runio.RunWriter(out)
-    chain.build_scene(p, d, parameters.initial_positions(p, d))
+    writer = rundir.RunWriter(out)
+    scene.build_chain(p, d, parameters.initial_positions(p, d))
     engine = BridgeEngine(p, d, writer, snapshot_every=args.snapshot_every)
     runner = Profiled(engine) if args.profile else engine
-    chain.attach(runner)
+    scene.attach(runner)
     t0, c0 = time.perf_counter(), time.process_time()
     if args.max_steps:
         O.run(args.max_steps, True)
@@ -86,7 +85,7 @@ def run(args):
     if engine.done and args.out:
         t1 = time.perf_counter()
         outcome.finalize(writer, p, d, "yade", engine.result(),
-                         runio.versions(yade=yade.config.version))
+                         provenance.versions(yade=yade.config.version))
         result["finalize_s"] = time.perf_counter() - t1
         result["total_s"] = seconds + result["finalize_s"]
     else:

@@ -178,7 +178,25 @@ def prepare(law, V, R, theta, gamma, table=None):
     law: one of LAW_CODES. The contact force is the S -> 0+ limit of the law,
     used frozen for every S <= 0 (SPEC.md section 6). For "young-laplace",
     `table` is a (2, N) array: gaps (m, ascending, first 0) and forces (N).
+    Inputs so extreme that the arithmetic fails (overflow, a domain error)
+    raise ParameterError, as does a non-finite coefficient.
     """
+    try:
+        code, c, f_contact, table = _prepare(law, V, R, theta, gamma, table)
+    except ParameterError:
+        raise
+    except (ArithmeticError, ValueError) as exc:
+        raise ParameterError("V/R^3", f"the {law} law cannot be evaluated for V = {V!r} m^3, "
+                             f"R = {R!r} m, theta = {theta!r} rad ({exc})",
+                             "physical V, R and theta") from None
+    if not (np.all(np.isfinite(c)) and math.isfinite(f_contact)):
+        raise ParameterError("V/R^3", f"the {law} law has non-finite coefficients for "
+                             f"V = {V!r} m^3, R = {R!r} m, theta = {theta!r} rad",
+                             "physical V, R and theta")
+    return code, c, f_contact, table
+
+
+def _prepare(law, V, R, theta, gamma, table):
     code = LAW_CODES[law]
     v = V / R ** 3
     c = np.zeros(N_COEFFS)

@@ -18,17 +18,16 @@ import math
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-for sub in ("contact-laws", "postprocess", "fast-engine", "sweeps"):
-    if str(ROOT / sub) not in sys.path:
-        sys.path.insert(0, str(ROOT / sub))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bootstrap: layout.py
+import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 import pandas as pd  # noqa: E402
 
 import grids  # noqa: E402
+import options  # noqa: E402
 import parameters  # noqa: E402
-import runio  # noqa: E402
-import sweep  # noqa: E402
+import rundir  # noqa: E402
+import executors  # noqa: E402
 from errors import ParameterError  # noqa: E402
 
 DT_FACTORS = (1, 2, 4)
@@ -45,7 +44,7 @@ def engine_rows(points_by_engine):
     """One row per alpha comparing the YADE and fast runs of the same inputs."""
     rows = []
     for py, pf in zip(points_by_engine["yade"], points_by_engine["fast"]):
-        y, f = runio.check_complete(py.out), runio.check_complete(pf.out)
+        y, f = rundir.check_complete(py.out), rundir.check_complete(pf.out)
         ty, tf = dict(map(tuple, y["ruptures"])), dict(map(tuple, f["ruptures"]))
         rows.append({
             "n": y["n"], "alpha_requested": y["alpha_requested"], "alpha": y["alpha"],
@@ -60,7 +59,7 @@ def engine_rows(points_by_engine):
             "max_rel_diff_rupture_time": max((_rel(tf.get(b), t) for b, t in ty.items()),
                                              default=0.0),
             "identical_files": all(filecmp.cmp(Path(py.out) / n, Path(pf.out) / n, shallow=False)
-                                   for n in runio.DATA_FILES),
+                                   for n in rundir.DATA_FILES),
             "steps": y["steps"], "wall_s_yade": y["wall_time_s"], "wall_s_fast": f["wall_time_s"],
             "speedup": y["wall_time_s"] / f["wall_time_s"],
         })
@@ -69,7 +68,7 @@ def engine_rows(points_by_engine):
 
 def convergence_rows(points):
     """One row per alpha and dt, compared with the finest dt of the same alpha."""
-    runs = [runio.check_complete(p.out) for p in points]
+    runs = [rundir.check_complete(p.out) for p in points]
     rows = []
     for s in runs:
         finest = min((r for r in runs if r["alpha_requested"] == s["alpha_requested"]),
@@ -93,28 +92,28 @@ def main(argv):
     ap.add_argument("--alphas", default=grids.CROSSCHECK_ALPHAS, help="alpha values (a list)")
     ap.add_argument("--n", default="32", help="number of spheres")
     ap.add_argument("--jobs", type=int, default=2, help="parallel workers")
-    ap.add_argument("--results", default=str(sweep.RESULTS),
+    ap.add_argument("--results", default=str(layout.RESULTS),
                     help="directory for crosscheck.csv and convergence.csv")
     args = ap.parse_args(argv)
     try:
         axes = {"alpha": grids.expand(args.alphas, "--alphas"), "n": [args.n]}
-        by_engine = {e: sweep.build_points(ENGINES_SWEEP, e, axes, {}) for e in ("yade", "fast")}
+        by_engine = {e: grids.build_points(ENGINES_SWEEP, e, axes, {}) for e in ("yade", "fast")}
         dt0 = parameters.derive(by_engine["fast"][0].params).dt
         conv = []
         for factor in DT_FACTORS:
-            conv += sweep.build_points(DT_SWEEP, "fast", axes, {"dt": repr(dt0 / factor)})
+            conv += grids.build_points(DT_SWEEP, "fast", axes, {"dt": repr(dt0 / factor)})
     except ParameterError as exc:
-        parameters.fail(exc)
+        options.fail(exc)
         return 2
     for name, pts in ((ENGINES_SWEEP, by_engine["yade"] + by_engine["fast"]), (DT_SWEEP, conv)):
-        rep = sweep.run_sweep(name, pts, jobs=args.jobs)
-        print(sweep.report_line(rep))
+        rep = executors.run_sweep(name, pts, jobs=args.jobs)
+        print(executors.report_line(rep))
         if rep["failed"]:
             return 1
     table, ctable = engine_rows(by_engine), convergence_rows(conv)
     Path(args.results).mkdir(parents=True, exist_ok=True)
-    runio.atomic_write_text(Path(args.results) / "crosscheck.csv", table.to_csv(index=False))
-    runio.atomic_write_text(Path(args.results) / "convergence.csv", ctable.to_csv(index=False))
+    rundir.atomic_write_text(Path(args.results) / "crosscheck.csv", table.to_csv(index=False))
+    rundir.atomic_write_text(Path(args.results) / "convergence.csv", ctable.to_csv(index=False))
     print(table[["alpha_requested", "fragments_yade", "same_fragments",
                  "max_rel_diff_front_velocity", "max_rel_diff_rupture_time",
                  "identical_files", "speedup"]].to_string(index=False))

@@ -10,7 +10,6 @@ front velocity L / t_{n-1} with L = x_n - x_1 at t = 0 (SPEC.md sections 7
 and 8). Works on any run directory of a known schema version, whichever
 engine wrote it.
 """
-import argparse
 import gzip
 import json
 import math
@@ -19,26 +18,38 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-for sub in ("contact-laws", "postprocess"):
-    if str(ROOT / sub) not in sys.path:
-        sys.path.insert(0, str(ROOT / sub))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bootstrap: layout.py
+import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 import fragments  # noqa: E402
-import runio  # noqa: E402
+import options  # noqa: E402
+import rundir  # noqa: E402
 from errors import ParameterError  # noqa: E402
 
 # Schema versions this module reads, and the event/snapshot column names of each.
-READABLE_SCHEMAS = {1: {"t": "t_s", "x": "x_m"}}
+# (2 adds the summary's own hash; the data files are those of 1.)
+READABLE_SCHEMAS = {1: {"t": "t_s", "x": "x_m"}, 2: {"t": "t_s", "x": "x_m"}}
 
 
 def _schema(run_dir):
-    path = Path(run_dir) / "summary.json"
-    version = json.loads(path.read_text()).get("schema_version") if path.exists() else None
+    """The column names of a run directory's schema, after checking it is intact: every
+    data file has its recorded SHA-256 (and, from schema 2, summary.json its own)."""
+    try:
+        summary = rundir.read_summary(run_dir)
+    except rundir.IncompleteRun as exc:
+        raise ParameterError("RUN_DIR", str(exc), "a complete run directory") from None
+    version = summary.get("schema_version") if isinstance(summary, dict) else None
     if version not in READABLE_SCHEMAS:
         raise ParameterError("RUN_DIR", f"{run_dir}: unknown or missing schema version "
                              f"{version!r}", "a run directory of schema " +
                              ", ".join(map(str, READABLE_SCHEMAS)))
+    try:
+        if version == rundir.SUMMARY_SCHEMA_VERSION:
+            rundir.check_complete(run_dir)
+        else:
+            rundir.check_files(run_dir, summary)
+    except rundir.IncompleteRun as exc:
+        raise ParameterError("RUN_DIR", f"{exc}: refused", "an intact run directory") from None
     return READABLE_SCHEMAS[version]
 
 
@@ -59,8 +70,8 @@ def initial_positions(run_dir, cols):
 def recompute(run_dir):
     """The outcome of a run from its raw files, as a dict named like summary.json."""
     cols = _schema(run_dir)
-    events = runio.read_events(run_dir)
-    final = runio.read_final(run_dir)
+    events = rundir.read_events(run_dir)
+    final = rundir.read_final(run_dir)
     x0 = initial_positions(run_dir, cols)
     n = len(final)
     if x0.size != n:
@@ -101,16 +112,31 @@ def recompute(run_dir):
 
 
 def main(argv):
-    ap = argparse.ArgumentParser(prog="postprocess/extract.py", description=__doc__.split("\n\n")[0])
+    ap = options.Parser(prog="postprocess/extract.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run directories")
     ap.add_argument("--csv", help="write one row per run to this CSV file instead of JSON lines")
-    args = ap.parse_args(argv)
     try:
-        results = [dict(run=str(r), **recompute(r)) for r in args.runs]
-    except (ParameterError, OSError) as exc:
-        msg = str(exc) if isinstance(exc, ParameterError) else \
-            f"RUN_DIR: cannot read {exc.filename} (valid: a complete run directory)"
-        print(f"error: {msg}", file=sys.stderr)
+        args = ap.parse_args(argv)
+        if args.csv is not None:
+            problem = ("is a directory" if Path(args.csv).is_dir()
+                       else rundir.creatable_problem(Path(args.csv).parent))
+            if problem:
+                raise ParameterError("--csv", f"{args.csv}: {problem}", "a file path in a "
+                                     "writable directory")
+        results = []
+        for r in args.runs:
+            try:
+                results.append(dict(run=str(r), **recompute(r)))
+            except OSError as exc:
+                raise ParameterError("RUN_DIR", f"{r}: cannot read {exc.filename or r}: "
+                                     f"{exc.strerror or exc}", "a complete run directory") from None
+            except (ValueError, KeyError, IndexError, EOFError) as exc:  # damaged content
+                if isinstance(exc, ParameterError):
+                    raise
+                raise ParameterError("RUN_DIR", f"{r}: unreadable data ({type(exc).__name__}: "
+                                     f"{exc})", "an intact run directory") from None
+    except ParameterError as exc:
+        options.fail(exc)
         return 2
     if args.csv:
         import pandas as pd
@@ -120,7 +146,12 @@ def main(argv):
             row["fragment_lengths"] = " ".join(map(str, r["fragment_lengths"]))
             row.update({f"front_velocity_eps_{e}": v for e, v in r["front_velocity_by_eps"].items()})
             rows.append(row)
-        runio.atomic_write_text(args.csv, pd.DataFrame(rows).to_csv(index=False))
+        try:
+            rundir.atomic_write_text(args.csv, pd.DataFrame(rows).to_csv(index=False))
+        except OSError as exc:
+            print(f"error: --csv: cannot write {args.csv}: {exc.strerror or exc}",
+                  file=sys.stderr)
+            return 1
     else:
         for r in results:
             print(json.dumps(r))

@@ -1,7 +1,7 @@
 """The supplementary movie: the motion of one chain, as an animated GIF (and MP4).
 
-Used by postprocess/figures.py (figure 'movie'); it needs a run with dense
-snapshots (figures.py reruns the chain for that). Spheres are drawn to scale
+Used by paper_figures.py (figure 'movie'); it needs a run with dense
+snapshots (paper_figures.py reruns the chain for that). Spheres are drawn to scale
 and coloured by the fragment they end in; intact bridges are blue bars, the
 front (x_per of the latest front event, SPEC.md section 7) a red arrow, and
 the time is stamped in µs.
@@ -17,14 +17,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import animation  # noqa: E402
 
-import figures_run  # noqa: E402
-import runio  # noqa: E402
+import picture  # noqa: E402
+import run_history  # noqa: E402
+import rundir  # noqa: E402
 
 UM, US = 1e6, 1e6
 DPI = 100   # 1200 x 220 pixels (even, as H.264 wants)
 FFMPEG = "/usr/bin/ffmpeg"
-
-
 
 
 def ffmpeg_available():
@@ -47,7 +46,7 @@ def frame_indices(times, frames):
 def make_movie(chain, out, stem, frames=200, fps=20, mp4=True, hold_s=1.5):
     """Write out/stem.gif (and out/stem.mp4 if ffmpeg exists); returns the paths.
 
-    chain: a figures.Chain (summary, bridges, fronts, snapshots, final state).
+    chain: a paper_figures.Chain (summary, bridges, fronts, snapshots, final state).
     The last frame is held for hold_s seconds.
     """
     times, xs = chain.snaps
@@ -57,8 +56,8 @@ def make_movie(chain, out, stem, frames=200, fps=20, mp4=True, hold_s=1.5):
     colour_by = chain.final["fragment"].to_numpy()
     n_frag = int(colour_by.max())
     fig, ax = plt.subplots(figsize=(12, 2.2), dpi=DPI)
-    figures_run.chain_axes(ax, (xs[0].min() * UM - 2.5 * R * UM, xs[0].max() * UM + 2.5 * R * UM),
-                           (-2.0 * R * UM, 4.2 * R * UM))
+    picture.chain_axes(ax, (xs[0].min() * UM - 2.5 * R * UM, xs[0].max() * UM + 2.5 * R * UM),
+                       (-2.0 * R * UM, 4.2 * R * UM))
     ax.set_xlabel("x (µm)")
     ax.plot([xs[0][0] * UM, xs[0][-1] * UM], [0, 0], "kx", ms=6, zorder=5)
     ax.set_title(f"n = {chain.n}, α = {chain.alpha:.4g}: colour = the fragment each sphere ends "
@@ -76,12 +75,12 @@ def make_movie(chain, out, stem, frames=200, fps=20, mp4=True, hold_s=1.5):
             dynamic.pop().remove()
         t = times[k]
         x = xs[k]
-        intact = figures_run.intact_at(chain.bridges, t)
+        intact = run_history.intact_at(chain.bridges, t)
         before = len(ax.collections)
-        figures_run.draw_bridges(ax, x, intact, R)
-        figures_run.draw_chain(ax, x, colour_by, R, fixed=False)
+        picture.draw_bridges(ax, x, intact, R)
+        picture.draw_chain(ax, x, colour_by, R, fixed=False)
         dynamic.extend(ax.collections[before:])
-        fr = figures_run.front_at(chain.fronts, t)
+        fr = run_history.front_at(chain.fronts, t)
         if fr is None:
             arrow.set_visible(False)
             where = "—"
@@ -96,12 +95,12 @@ def make_movie(chain, out, stem, frames=200, fps=20, mp4=True, hold_s=1.5):
         return []
 
     anim = animation.FuncAnimation(fig, draw, frames=idx, blit=False, repeat=False)
-    paths = [runio.atomic_write(Path(out) / f"{stem}.gif",
+    paths = [rundir.atomic_write(Path(out) / f"{stem}.gif",
                           lambda tmp: anim.save(tmp, writer=animation.PillowWriter(fps=fps),
                                                 dpi=DPI))]
     if mp4:
         if ffmpeg_available():
-            paths.append(runio.atomic_write(
+            paths.append(rundir.atomic_write(
                 Path(out) / f"{stem}.mp4",
                 lambda tmp: anim.save(tmp, writer=animation.FFMpegWriter(
                     fps=fps, codec="h264", extra_args=["-pix_fmt", "yuv420p"]), dpi=DPI)))

@@ -4,11 +4,26 @@ A grid value list is written as space- or comma-separated items; an item
 `a:b:step` is the inclusive range a, a+step, ..., b. Values stay strings
 until parameters.py parses them, so a grid is data, never code.
 """
+import dataclasses
 import itertools
 import re
 from decimal import Decimal, InvalidOperation
+from pathlib import Path
 
+import engines
+import layout
+import parameters
+import rundir
 from errors import ParameterError
+
+RUNS_ROOT = layout.RUNS / "sweeps"
+SWEEP_SNAPSHOT_EVERY = 1000
+MAX_POINTS = 100_000     # points of one grid, and values of one range
+# committed tables (results/NAME.csv, kept in git; .gitignore lists the same) and the
+# target that owns each: no sweep of another grid may write them
+COMMITTED_TABLES = {"paper": "make paper", "crosscheck": "make crosscheck",
+                    "convergence": "make crosscheck"}
+NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
 
 # The paper's alpha range 1.01 ... 4.5, dense below 1.3 where the outcome changes fastest
 PAPER_ALPHAS = "1.01:1.30:0.01 1.35:2.0:0.05 2.1:3.0:0.1 3.25:4.5:0.25"
@@ -30,12 +45,13 @@ def expand(text, name="grid"):
             lo, hi, step = (Decimal(x) for x in item.split(":"))
         except (ValueError, InvalidOperation):
             raise ParameterError(name, f"bad range {item!r}", "a:b:step with numbers") from None
-        if step <= 0 or hi < lo:
-            raise ParameterError(name, f"bad range {item!r}", "a <= b, step > 0")
-        k = 0
-        while lo + k * step <= hi:
-            out.append(str((lo + k * step).normalize()))
-            k += 1
+        if not all(v.is_finite() for v in (lo, hi, step)) or step <= 0 or hi < lo:
+            raise ParameterError(name, f"bad range {item!r}", "finite a <= b, step > 0")
+        count = int((hi - lo) / step) + 1
+        if count > MAX_POINTS:
+            raise ParameterError(name, f"range {item!r} has {count} values",
+                                 f"at most {MAX_POINTS} values per range")
+        out += [str((lo + k * step).normalize()) for k in range(count)]
     # keep the first occurrence of every value
     seen = set()
     return [v for v in out if not (v in seen or seen.add(v))]
@@ -45,5 +61,48 @@ def points(axes, fixed=None):
     """Cartesian product of {name: [values]} as a list of {name: value} mappings."""
     fixed = dict(fixed or {})
     names = list(axes)
+    count = 1
+    for n in names:
+        count *= len(axes[n])
+    if count > MAX_POINTS:
+        raise ParameterError("grid", f"{count} points", f"at most {MAX_POINTS} points per sweep")
     return [dict(fixed, **dict(zip(names, combo)))
             for combo in itertools.product(*(axes[n] for n in names))]
+
+
+def build_points(name, engine, axes, fixed, root=RUNS_ROOT):
+    """The validated parameters.RunSpec of every point of a sweep, each with its run
+    directory root/name/<engine>-n<N>-a<ALPHA>-<hash> (ParameterError names the first
+    bad value; dt and tables are checked too, before anything runs). Points that
+    are the same run (e.g. alpha 1.5 and 1.50) are one point."""
+    check_name(name)
+    out, seen = [], set()
+    for mapping in points(axes, fixed):
+        mapping = dict(mapping)
+        mapping.setdefault("snapshot_every", SWEEP_SNAPSHOT_EVERY)
+        mapping.pop("out", None)
+        p, o = parameters.from_mapping(mapping)
+        p = engines.ENGINES[engine].adapt(p)
+        run_dir = Path(root) / name / rundir.run_name(p.to_dict(), engine)
+        if run_dir in seen:
+            continue
+        seen.add(run_dir)
+        spec = parameters.RunSpec(engine, p, dataclasses.replace(o, out=str(run_dir)))
+        parameters.check_work(p, spec.derived, o.max_work)  # derives: a bad dt fails now
+        out.append(spec)
+    return out
+
+
+def check_name(name):
+    """ParameterError unless `name` is a usable sweep name (a plain file name)."""
+    if not isinstance(name, str) or not NAME_RE.fullmatch(name):
+        raise ParameterError("sweep name", f"{name!r} is not a plain name",
+                             "letters, digits, '.', '_', '-', starting with a letter or digit, "
+                             "at most 100 characters")
+
+
+def adhoc_name(specs):
+    """The name of a sweep the user did not name: 'sweep-' and a hash of its points."""
+    import hashlib
+    text = "\n".join(sorted(Path(s.out).name for s in specs))
+    return "sweep-" + hashlib.sha256(text.encode()).hexdigest()[:10]

@@ -64,13 +64,15 @@ STUDIES = {s.name: s for s in [
 
 def ensure(name, tiny=False, jobs=1, progress=False, root=None, results=None):
     """Run the missing points of a study and return its aggregate DataFrame."""
-    import sweep
+    import aggregate
+    import executors
+    import grids
     study = STUDIES[name]
     sweep_name = f"{name}-tiny" if tiny else name
     kw = {} if root is None else {"root": root}
-    points = sweep.build_points(sweep_name, study.engine, study.grid(tiny), study.fixed, **kw)
-    rep = sweep.run_sweep(sweep_name, points, jobs=jobs, progress=progress, **kw)
+    points = grids.build_points(sweep_name, study.engine, study.grid(tiny), study.fixed, **kw)
+    rep = executors.run_sweep(sweep_name, points, jobs=jobs, progress=progress, **kw)
     if rep["failed"]:
-        raise RuntimeError(sweep.report_line(rep))
+        raise RuntimeError(executors.report_line(rep))
     agg_kw = dict(kw, **({} if results is None else {"results": results}))
-    return sweep.aggregate(sweep_name, points=points, **agg_kw)
+    return aggregate.rebuild(sweep_name, points=points, **agg_kw)

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-for sub in ("contact-laws", "postprocess", "fast-engine", "yade-scripts", "sweeps"):
-    if str(ROOT / sub) not in sys.path:
-        sys.path.insert(0, str(ROOT / sub))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bootstrap: layout.py
+import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
+
+ROOT = layout.ROOT
 
 PY = "/usr/bin/python3"
 CHECKS = ROOT / "tests" / "yade_checks"
@@ -38,8 +38,8 @@ def chain_yade(*args, timeout=600):
                    timeout)
 
 
-def chain_fast(*args, timeout=600):
-    return run_cmd([PY, str(ROOT / "fast-engine" / "chain_fast.py"), *map(str, args)], timeout)
+def fast_chain(*args, timeout=600):
+    return run_cmd([PY, str(ROOT / "fast-engine" / "fast_chain.py"), *map(str, args)], timeout)
 
 
 @pytest.fixture(scope="session")

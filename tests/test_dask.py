@@ -1,9 +1,9 @@
 """The sweep runner on a real Dask cluster: a scheduler and two workers on 127.0.0.1.
 
 The processes are started the way docs/cluster.md tells a user to start them
-(the `dask` command of python3-distributed, `--nthreads 1`, PYTHONPATH with
-the four code folders); every wait is bounded and the processes are killed
-(whole process groups) when a test ends, however it ends. As a second line of
+(the `dask` command of python3-distributed, `--nthreads 1`, no PYTHONPATH: the
+client makes its code importable on the workers); every wait is bounded and the
+processes are killed (whole process groups) when a test ends, however it ends. As a second line of
 defence the scheduler stops itself when idle and the workers when the
 scheduler is gone (--idle-timeout, --death-timeout).
 
@@ -31,14 +31,14 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-import runio
-import sweep
+import rundir
+import aggregate
+import executors
+import grids
 
 ROOT = Path(__file__).resolve().parents[1]
 PY = "/usr/bin/python3"
 DASK = shutil.which("dask", path="/usr/bin:/usr/local/bin") or "/usr/bin/dask"
-WORKER_PYTHONPATH = os.pathsep.join(str(ROOT / d) for d in
-                                    ("sweeps", "contact-laws", "postprocess", "fast-engine"))
 # provenance and timing, not results: they may differ between two sweeps of the same points
 NOT_RESULTS = ("wall_time_s", "version")
 START_TIMEOUT = 60
@@ -54,8 +54,9 @@ class Cluster:
         self.tmp.mkdir(parents=True, exist_ok=True)
         self.n = workers
         self.procs = {}  # name -> Popen; each is the leader of its own process group
-        self.env = dict(os.environ, PYTHONPATH=WORKER_PYTHONPATH,
-                        DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES=str(allowed_failures))
+        # bare workers as a cluster user starts them: no PYTHONPATH, another directory
+        self.env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+        self.env["DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES"] = str(allowed_failures)
         self.address = None
         self.workers = {}  # worker name -> address
 
@@ -160,20 +161,20 @@ def results_table(csv_path):
 
 def data_checksums(sweep_dir):
     """{run name: the SHA-256 of its data files}, from every complete run directory."""
-    return {d.name: runio.check_complete(d)["files"]
+    return {d.name: rundir.check_complete(d)["files"]
             for d in sorted(Path(sweep_dir).iterdir()) if not d.name.startswith(".")}
 
 
 def sweep_on(name, root, axes, executor, scheduler=None):
-    points = sweep.build_points(name, "fast", axes, {}, root=root)
-    rep = sweep.run_sweep(name, points, executor=executor, scheduler=scheduler, progress=False,
+    points = grids.build_points(name, "fast", axes, {}, root=root)
+    rep = executors.run_sweep(name, points, executor=executor, scheduler=scheduler, progress=False,
                           root=root)
     return points, rep
 
 
 def assert_same_results(name, root_a, root_b, tmp):
-    df_a = sweep.aggregate(name, root=root_a, results=tmp / "results-a")
-    df_b = sweep.aggregate(name, root=root_b, results=tmp / "results-b")
+    df_a = aggregate.rebuild(name, root=root_a, results=tmp / "results-a")
+    df_b = aggregate.rebuild(name, root=root_b, results=tmp / "results-b")
     assert len(df_a) == len(df_b)
     a = results_table(tmp / "results-a" / f"{name}.csv")
     b = results_table(tmp / "results-b" / f"{name}.csv")
@@ -191,7 +192,7 @@ def test_dask_sweep_matches_local_and_resumes(cluster, tmp_path):
     assert local["done"] == 16 and not local["failed"]
 
     _, rep = sweep_on(name, tmp_path / "dask", EQ_AXES, "dask", cluster.address)
-    line = sweep.report_line(rep)
+    line = executors.report_line(rep)
     print(line)
     assert rep["done"] == 16 and rep["skipped"] == 0 and not rep["failed"], line
     # what ran where: both workers got runs, and the summary says how many each
@@ -211,25 +212,25 @@ def test_dask_sweep_matches_local_and_resumes(cluster, tmp_path):
     damaged = tmp_path / "dask" / name / Path(points[3].out).name
     (damaged / "events.csv").write_text("step\n")
     _, redo = sweep_on(name, tmp_path / "dask", EQ_AXES, "dask", cluster.address)
-    assert (redo["skipped"], redo["done"], redo["failed"]) == (15, 1, []), sweep.report_line(redo)
+    assert (redo["skipped"], redo["done"], redo["failed"]) == (15, 1, []), executors.report_line(redo)
     assert_same_results(name, tmp_path / "local", tmp_path / "dask", tmp_path)
 
 
 def test_failing_task_is_retried_then_reported(cluster, tmp_path):
-    good = sweep.build_points("fail", "fast", {"alpha": ["1.5", "2"], "n": ["16"]}, {},
+    good = grids.build_points("fail", "fast", {"alpha": ["1.5", "2"], "n": ["16"]}, {},
                               root=tmp_path)
     blocker = tmp_path / "a-file"
     blocker.write_text("not a directory\n")
     bad = dataclasses.replace(good[1], output=dataclasses.replace(
         good[1].output, out=str(blocker / Path(good[1].out).name)))
-    rep = sweep.run_sweep("fail", [good[0], bad], executor="dask", scheduler=cluster.address,
+    rep = executors.run_sweep("fail", [good[0], bad], executor="dask", scheduler=cluster.address,
                           progress=False, root=tmp_path)
-    line = sweep.report_line(rep)
+    line = executors.report_line(rep)
     assert rep["done"] == 1 and len(rep["failed"]) == 1, line
     reason = rep["failed"][0]["reason"]
-    assert f"tried {sweep.DASK_RETRIES + 1} times" in reason and "Error" in reason, reason
+    assert f"tried {executors.DASK_RETRIES + 1} times" in reason and "Error" in reason, reason
     assert f"failed: {Path(bad.out).name}: " in line
-    assert runio.is_complete(good[0].out) and sum(rep["placement"].values()) == 1
+    assert rundir.is_complete(good[0].out) and sum(rep["placement"].values()) == 1
 
 
 KILL_AXES = {"alpha": ["1.05", "1.1", "1.2", "1.3", "1.5", "1.75", "2", "2.5", "3", "3.5",
@@ -251,7 +252,7 @@ class Killer(threading.Thread):
     def _scan(self):
         done, writing = 0, {}
         for entry in self.dir.iterdir() if self.dir.is_dir() else []:
-            parsed = runio.parse_temp_name(entry.name)
+            parsed = rundir.parse_temp_name(entry.name)
             if parsed and parsed[0] == "tmp":
                 try:
                     writing.setdefault(os.getpgid(parsed[2]), []).append(entry)
@@ -282,7 +283,7 @@ def kill_reference(tmp_path_factory):
     """The KILL_AXES sweep run by the local executor: the results to reproduce."""
     root = tmp_path_factory.mktemp("kill-local")
     points, rep = sweep_on("kill", root, KILL_AXES, "local")
-    assert rep["done"] == len(points) == 12 and not rep["failed"], sweep.report_line(rep)
+    assert rep["done"] == len(points) == 12 and not rep["failed"], executors.report_line(rep)
     return root
 
 
@@ -295,18 +296,20 @@ def sweep_killing_a_worker(cluster, root, name="kill"):
     finally:
         killer.stop.set()
         killer.join(timeout=20)
-    line = sweep.report_line(rep)
+    line = executors.report_line(rep)
     print(line)
     assert killer.victim, f"no worker was killed mid-task: {line}\n{cluster.logs()}"
     assert 1 <= killer.complete_at_kill < len(points)
     victim = cluster.workers[killer.victim]
     assert rep["lost_workers"] == [victim], line
     assert f"1 lost during the sweep ({victim}" in line
+    assert killer.writing, "the killed worker had no run directory in progress"
+    # a later writer in the same directory may already have removed them (RunWriter
+    # cleans dead writers' leftovers); the next sweep removes the rest
     left = [d for d in killer.writing if d.exists()]
-    assert left, "the killed worker had no run directory in progress"
     # what the dead worker was writing never got its final name (even if it was killed
     # between writing summary.json and the rename), so no sweep or aggregate counts it
-    pid = {runio.parse_temp_name(d.name)[2] for d in killer.writing}
+    pid = {rundir.parse_temp_name(d.name)[2] for d in killer.writing}
     assert len(pid) == 1 and all(d.name.startswith(".") for d in left)
     return points, rep, victim, left
 
@@ -316,7 +319,7 @@ def test_worker_killed_mid_sweep_loses_nothing(tmp_path, kill_reference):
     with Cluster(tmp_path / "cluster") as cluster:
         points, rep, victim, left = sweep_killing_a_worker(cluster, root)
         survivor = next(a for a in cluster.workers.values() if a != victim)
-        line = sweep.report_line(rep)
+        line = executors.report_line(rep)
         # its task was rescheduled: the sweep completed on the surviving worker
         assert rep["done"] == len(points) and not rep["failed"], f"{line}\n{cluster.logs()}"
         assert rep["placement"][survivor] >= 1 and sum(rep["placement"].values()) == len(points)
@@ -335,10 +338,10 @@ def test_task_whose_workers_die_is_reported_and_resumed(tmp_path, kill_reference
     name, root = "kill", tmp_path / "dask"
     with Cluster(tmp_path / "cluster", allowed_failures=0) as cluster:
         points, rep, victim, left = sweep_killing_a_worker(cluster, root)
-    line = sweep.report_line(rep)
+    line = executors.report_line(rep)
     # a run of the task that its worker finished before dying counts as done, not failed
     assert rep["failed"] and rep["done"] + len(rep["failed"]) == len(points), line
-    complete = [p for p in points if runio.is_complete(p.out)]
+    complete = [p for p in points if rundir.is_complete(p.out)]
     assert len(complete) == rep["done"], line
     for r in rep["failed"]:
         assert r["reason"].startswith("KilledWorker: the workers running it died 1 times"), line
@@ -346,5 +349,5 @@ def test_task_whose_workers_die_is_reported_and_resumed(tmp_path, kill_reference
     # the local executor resumes the distributed sweep: only the given-up runs are redone
     _, again = sweep_on(name, root, KILL_AXES, "local")
     assert (again["skipped"], again["done"], again["cleaned"]) == (
-        rep["done"], len(rep["failed"]), len(left)), sweep.report_line(again)
+        rep["done"], len(rep["failed"]), len(left)), executors.report_line(again)
     assert_same_results(name, kill_reference, root, tmp_path)

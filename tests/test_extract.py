@@ -4,7 +4,7 @@ import json
 import pytest
 
 import extract
-from conftest import PY, ROOT, chain_fast, chain_yade, run_cmd
+from conftest import PY, ROOT, fast_chain, chain_yade, run_cmd
 
 FIELDS = ("n", "length", "n_broken", "broken_fraction", "fragment_lengths",
           "first_fragment_length", "ruptures", "front_time_by_eps", "front_velocity_by_eps")
@@ -13,7 +13,7 @@ FIELDS = ("n", "length", "n_broken", "broken_fraction", "fragment_lengths",
 @pytest.fixture(scope="module", params=["yade", "fast"])
 def run_dir(request, tmp_path_factory):
     out = tmp_path_factory.mktemp("extract") / request.param
-    run = chain_yade if request.param == "yade" else chain_fast
+    run = chain_yade if request.param == "yade" else fast_chain
     proc = run("--n", 14, "--alpha", 1.5, "--snapshot-every", 300, "--out", out)
     assert proc.returncode == 0, proc.stderr
     return out
@@ -31,7 +31,7 @@ def test_recompute_equals_summary(run_dir):
 def test_reform_bookkeeping(tmp_path):
     """With --reform-bridges the broken set follows cut/rupture/reform events in order."""
     out = tmp_path / "reform"
-    proc = chain_fast("--n", 16, "--alpha", 1.2, "--reform-bridges", "--out", out)
+    proc = fast_chain("--n", 16, "--alpha", 1.2, "--reform-bridges", "--out", out)
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((out / "summary.json").read_text())
     again = extract.recompute(out)

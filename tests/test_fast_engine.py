@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 import capillary as cap
-import fastbatch
-import fastchain
+import batch
+import kernel
 import hertz
 import parameters
-import runio
-from conftest import chain_fast, chain_yade
+import rundir
+from conftest import fast_chain, chain_yade
 from consistency import assert_consistent_summary
-from summary import deterministic_part
+from outcome import deterministic_part
 
 V, R, GAMMA = 1e-19, 1e-6, 0.0728
 
@@ -30,7 +30,7 @@ def test_compiled_capillary_equals_numpy(law, theta_deg):
     code, c, _, tab = cap.prepare(law, V, R, theta, GAMMA, table)
     S = np.concatenate([np.geomspace(1e-13, 6e-7, 400), np.linspace(1e-9, 6.5e-7, 400)])
     numpy_values = cap.separated_kernel(S, code, c, tab)
-    compiled = np.array([fastchain.cap_force(s, code, c, tab) for s in S])
+    compiled = np.array([kernel.cap_force(s, code, c, tab) for s in S])
     assert np.all(np.isfinite(compiled))
     assert np.max(np.abs(compiled / numpy_values - 1)) <= 1e-12
 
@@ -40,7 +40,7 @@ def test_compiled_hertz_equals_numpy():
     xi = np.geomspace(1e-14, 1e-7, 300)
     xi_dot = np.linspace(-20, 20, 300)
     numpy_values = hertz.contact_kernel(xi, xi_dot, rho, damp)
-    compiled = np.array([fastchain.contact_force(a, b, rho, damp) for a, b in zip(xi, xi_dot)])
+    compiled = np.array([kernel.contact_force(a, b, rho, damp) for a, b in zip(xi, xi_dot)])
     scale = np.maximum(np.abs(numpy_values), 1e-30)
     assert np.max(np.abs(compiled - numpy_values) / scale) <= 1e-12
 
@@ -53,7 +53,7 @@ def both_engines(request, tmp_path_factory):
     n, alpha = request.param
     base = tmp_path_factory.mktemp(f"cross-n{n}-a{alpha}")
     args = ("--n", n, "--alpha", alpha, "--snapshot-every", 50)
-    for engine, run in (("yade", chain_yade), ("fast", chain_fast)):
+    for engine, run in (("yade", chain_yade), ("fast", fast_chain)):
         proc = run(*args, "--out", base / engine)
         assert proc.returncode == 0, proc.stderr
     return base
@@ -61,8 +61,8 @@ def both_engines(request, tmp_path_factory):
 
 def test_engines_agree(both_engines):
     """Same fragments and broken counts; front velocity and rupture times within 1 %."""
-    y = runio.check_complete(both_engines / "yade")
-    f = runio.check_complete(both_engines / "fast")
+    y = rundir.check_complete(both_engines / "yade")
+    f = rundir.check_complete(both_engines / "fast")
     for s in (y, f):
         assert_consistent_summary(s)
     assert (y["engine"], f["engine"]) == ("yade", "fast")
@@ -79,34 +79,34 @@ def test_engines_agree(both_engines):
 
 def test_engines_are_bit_identical(both_engines):
     """Stronger than required: same arithmetic in the same order, so the same bits."""
-    y = runio.check_complete(both_engines / "yade")
-    f = runio.check_complete(both_engines / "fast")
+    y = rundir.check_complete(both_engines / "yade")
+    f = rundir.check_complete(both_engines / "fast")
     skip = {"engine", "params_hash"}
     assert ({k: v for k, v in deterministic_part(y).items() if k not in skip}
             == {k: v for k, v in deterministic_part(f).items() if k not in skip})
-    for name in runio.DATA_FILES:
+    for name in rundir.DATA_FILES:
         assert (both_engines / "yade" / name).read_bytes() == (both_engines / "fast" / name).read_bytes()
 
 
 def test_batch_equals_single_runs(tmp_path):
     """One compiled call over many chains gives each chain's single-run result."""
-    jobs = []
+    specs = []
     for n, alpha in [(8, 1.1), (14, 2.0), (6, 3.0), (20, 1.3)]:
         p = parameters.make(n=n, alpha=alpha)
-        jobs.append(fastbatch.Job(p, parameters.derive(p), parameters.OutputOptions(),
-                                  tmp_path / f"batch-{n}"))
-    batch = fastbatch.run_batch(jobs, chunk_steps=777)
-    for job, res in zip(jobs, batch):
-        single = fastbatch.run_batch([fastbatch.Job(job.params, job.derived, job.output,
-                                                    tmp_path / f"single-{job.params.n}")])[0]
+        specs.append(parameters.RunSpec("fast", p, parameters.OutputOptions(
+            out=str(tmp_path / f"batch-{n}"))))
+    together = batch.run_batch(specs, chunk_steps=777)
+    for spec, res in zip(specs, together):
+        single = batch.run_batch([parameters.RunSpec("fast", spec.params, parameters.OutputOptions(
+            out=str(tmp_path / f"single-{spec.params.n}")))])[0]
         assert deterministic_part(res.summary) == deterministic_part(single.summary)
-        for name in runio.DATA_FILES:
-            assert ((tmp_path / f"batch-{job.params.n}" / name).read_bytes()
-                    == (tmp_path / f"single-{job.params.n}" / name).read_bytes())
+        for name in rundir.DATA_FILES:
+            assert ((tmp_path / f"batch-{spec.params.n}" / name).read_bytes()
+                    == (tmp_path / f"single-{spec.params.n}" / name).read_bytes())
 
 
 def test_time_limit_is_reported(tmp_path):
-    proc = chain_fast("--n", 16, "--alpha", 2, "--t-max", 2e-7, "--out", tmp_path / "r")
+    proc = fast_chain("--n", 16, "--alpha", 2, "--t-max", 2e-7, "--out", tmp_path / "r")
     assert proc.returncode == 0, proc.stderr
     s = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert s["ended_by"] == "time_limit" and s["t_end"] >= 2e-7

@@ -1,4 +1,5 @@
-"""postprocess/figures.py: every figure from a tiny sweep, missing data, the exponential fit."""
+"""postprocess/figures.py (paper_figures, fits): every figure from a tiny sweep, missing data,
+the exponential fit."""
 import json
 import os
 import shutil
@@ -9,10 +10,13 @@ import pytest
 
 from conftest import PY, ROOT, run_cmd
 
-import figures
-import figures_run
-import runio
-import sweep
+import fits
+import paper_figures
+import run_history
+import rundir
+import aggregate
+import executors
+import grids
 
 TINY_ALPHAS = ["1.01", "1.1", "1.15", "1.2", "1.25", "1.5", "2", "2.5", "3"]
 TINY_NS = ["16", "32"]
@@ -25,10 +29,10 @@ STEMS = ("fig1b_final_configurations", "fig2_first_fragment_length", "fig3_broke
 def tiny(tmp_path_factory):
     """A tiny fast-engine sweep 'ci' (n = 16, 32 and the alphas the figures need) in tmp."""
     root = tmp_path_factory.mktemp("sweep")
-    pts = sweep.build_points("ci", "fast", {"alpha": TINY_ALPHAS, "n": TINY_NS}, {}, root=root)
-    rep = sweep.run_sweep("ci", pts, progress=False, root=root)
+    pts = grids.build_points("ci", "fast", {"alpha": TINY_ALPHAS, "n": TINY_NS}, {}, root=root)
+    rep = executors.run_sweep("ci", pts, progress=False, root=root)
     assert not rep["failed"], rep["failed"]
-    df = sweep.aggregate("ci", root=root, results=root)
+    df = aggregate.rebuild("ci", root=root, results=root)
     assert len(df) == len(TINY_ALPHAS) * len(TINY_NS)
     return root
 
@@ -60,8 +64,8 @@ def test_every_figure_from_tiny_sweep(tiny):
     assert "fig5_front_snapshots" in (out / "captions.md").read_text()
     # no temporary files left, dense reruns went through the sweep runner next to the sweep
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
-    dense = sorted((tiny / figures.DENSE_SWEEP).iterdir())
-    assert len(dense) == 4 and all(runio.is_complete(d) for d in dense)
+    dense = sorted((tiny / paper_figures.DENSE_SWEEP).iterdir())
+    assert len(dense) == 4 and all(rundir.is_complete(d) for d in dense)
     # a second run reuses the dense reruns (nothing simulated) and is idempotent
     again = figures_cmd("--results", tiny / "ci.csv", "--runs", tiny / "ci", "--out", out,
                         "--only", "fig5")
@@ -92,22 +96,22 @@ def test_fit_recovers_known_parameters():
     rng = np.random.default_rng(1)
     alpha = np.repeat(np.linspace(1.0, 3.5, 26), 3)
     a, b = 0.4, 1.7
-    exact = figures.fit_exponential(alpha, a * np.exp(b * alpha))
+    exact = fits.fit_exponential(alpha, a * np.exp(b * alpha))
     assert exact["a"] == pytest.approx(a, rel=1e-10) and exact["b"] == pytest.approx(b, rel=1e-10)
     noisy_L = a * np.exp(b * alpha) * np.exp(rng.normal(0, 0.05, alpha.size))
-    fit = figures.fit_exponential(alpha, noisy_L)
+    fit = fits.fit_exponential(alpha, noisy_L)
     assert abs(fit["b"] - b) < 3 * fit["b_err"] and abs(fit["a"] - a) < 3 * fit["a_err"]
     assert fit["b"] == pytest.approx(b, rel=0.02) and fit["a"] == pytest.approx(a, rel=0.05)
     assert 0.003 < fit["b_err"] < 0.03  # the uncertainty is of the size the noise implies
     with pytest.raises(ValueError):
-        figures.fit_exponential([1.0, 2.0], [2.0, 4.0])
+        fits.fit_exponential([1.0, 2.0], [2.0, 4.0])
 
 
 def test_fit_selection_excludes_capped_runs():
     df = pd.DataFrame({"n": [16] * 4 + [32] * 4, "alpha_requested": [1.0, 1.5, 2.0, 2.5] * 2,
                        "first_fragment_length": [2, 6, 15, 15, 2, 6, 18, 31]})
     df["alpha"] = df["alpha_requested"]
-    fit, fitted = figures.first_fragment_fit(df)
+    fit, fitted = fits.first_fragment_fit(df)
     assert fitted.tolist() == [True, True, False, False, True, True, False, False]
     assert fit["n_points"] == 4 and fit["uncapped"]["n_points"] == 5
 
@@ -117,22 +121,22 @@ def test_state_at_an_instant():
                        "kind": ["cut", "front", "front", "rupture", "front"],
                        "bridge": [1, 1, 2, 3, 3], "eps": [np.nan, 1e-16, 1e-16, np.nan, 1e-16],
                        "x_left_m": [0, 0, 2.0, 4.0, 4.2], "x_right_m": [2, 2, 4.0, 6.0, 6.0]})
-    bridges = figures_run.bridge_states(ev, 5)
-    assert figures_run.intact_at(bridges, 1.5).tolist() == [False, True, True, True]
-    assert figures_run.intact_at(bridges, 2.0).tolist() == [False, True, False, True]
-    fronts, eps = figures_run.front_events(ev)
+    bridges = run_history.bridge_states(ev, 5)
+    assert run_history.intact_at(bridges, 1.5).tolist() == [False, True, True, True]
+    assert run_history.intact_at(bridges, 2.0).tolist() == [False, True, False, True]
+    fronts, eps = run_history.front_events(ev)
     assert eps == 1e-16
-    assert figures_run.front_at(fronts, 2.9)["x_per"] == 3.0
-    assert figures_run.front_at(fronts, 3.0)["x_per"] == pytest.approx(5.1)
+    assert run_history.front_at(fronts, 2.9)["x_per"] == 3.0
+    assert run_history.front_at(fronts, 3.0)["x_per"] == pytest.approx(5.1)
     table = (np.array([0.0, 1.0]), np.array([[0.0, 2.0], [1.0, 4.0]]))
-    assert figures_run.positions_at(table, 0.25).tolist() == [0.25, 2.5]
+    assert run_history.positions_at(table, 0.25).tolist() == [0.25, 2.5]
 
 
 def test_dense_rerun_inputs_must_match():
     import parameters
     p = parameters.ChainParams(n=32, alpha=1.5)
     recorded = p.to_dict()
-    assert figures._input_differences(p, recorded) == ""
+    assert paper_figures.input_differences(p, recorded) == ""
     older = {k: v for k, v in recorded.items() if k != "noise"}  # a field added since: default
-    assert figures._input_differences(p, older) == ""
-    assert "theta_deg" in figures._input_differences(p, dict(recorded, theta_deg=20.0))
+    assert paper_figures.input_differences(p, older) == ""
+    assert "theta_deg" in paper_figures.input_differences(p, dict(recorded, theta_deg=20.0))

@@ -1,6 +1,5 @@
 """Viscoelastic Hertz contact against analytic results and YADE's kno."""
 import math
-import re
 
 import numpy as np
 import pytest

@@ -12,7 +12,7 @@ import pytest
 
 import capillary as cap
 import fragments
-import runio
+import rundir
 from conftest import ROOT, run_cmd, yade_json
 
 SCRIPT = ROOT / "yade-scripts" / "native_chain.py"
@@ -75,26 +75,26 @@ def run(tmp_path_factory):
 
 def test_run_directory_is_complete(run):
     out, proc = run
-    s = runio.check_complete(out)
+    s = rundir.check_complete(out)
     assert s["engine"] == "yade-native"
     assert s["capillary"] == "willett-numeric"  # the default of this script
     assert s["reform_bridges"] is True            # YADE always re-forms bridges
     assert f"output: {out}" in proc.stdout and "yade-native engine" in proc.stdout
-    final = runio.read_final(out)
+    final = rundir.read_final(out)
     assert len(final) == N and list(final.sphere) == list(range(1, N + 1))
-    snaps = runio.read_snapshots(out)
+    snaps = rundir.read_snapshots(out)
     assert snaps.step.max() == s["steps"] and snaps.sphere.nunique() == N
 
 
 def test_run_summary_is_self_consistent(run):
     out, _ = run
-    s = runio.check_complete(out)
+    s = rundir.check_complete(out)
     lengths = s["fragment_lengths"]
     assert sum(lengths) == N and min(lengths) >= 1
     assert len(lengths) == s["n_fragments"] == s["n_broken"] + 1
     assert s["broken_fraction"] == s["n_broken"] / (N - 1)
     assert s["first_fragment_length"] == lengths[1]
-    final = runio.read_final(out)
+    final = rundir.read_final(out)
     intact = np.diff(final.fragment.to_numpy()) == 0
     assert fragments.fragment_lengths(intact) == lengths
     assert s["ended_by"] == "settled"  # 2e-5 s is plenty
@@ -114,9 +114,9 @@ def test_run_summary_is_self_consistent(run):
 
 def test_run_events_match_summary(run):
     out, _ = run
-    s = runio.check_complete(out)
-    ev = runio.read_events(out)
-    assert set(ev.kind) <= set(runio.EVENT_KINDS)
+    s = rundir.check_complete(out)
+    ev = rundir.read_events(out)
+    assert set(ev.kind) <= set(rundir.EVENT_KINDS)
     assert ev.kind.iloc[0] == "cut" and ev.bridge.iloc[0] == 1
     ruptures = ev[ev.kind == "rupture"]
     reforms = ev[ev.kind == "reform"]
@@ -139,7 +139,7 @@ def test_time_limit_is_reported(tmp_path):
     proc = native("--n", 8, "--alpha", 2, "--capillary", "rabinovich", "--t-max", 1e-7,
                   "--out", out)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    s = runio.check_complete(out)
+    s = rundir.check_complete(out)
     assert s["ended_by"] == "time_limit" and s["capillary"] == "rabinovich"
     assert s["native"]["capillar_type"] == "Rabinovich"
     assert any("time limit" in note for note in s["notes"])

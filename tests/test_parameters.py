@@ -5,6 +5,8 @@ import numpy as np
 import pytest
 
 import capillary
+import batch_table
+import options
 import parameters as P
 from errors import ParameterError
 
@@ -79,7 +81,7 @@ BAD = [
     ({"front_eps": "0"}, "--front-eps"), ({"front_eps": "1e-3,2"}, "--front-eps"),
     ({"dt": "-1"}, "--dt"), ({"t_max": "0"}, "--t-max"), ({"seed": "-1"}, "--seed"),
     ({"noise": "-1e-9"}, "--noise"), ({"bogus": "1"}, "bogus"),
-    ({"theta_deg": "60"}, "--volume"),  # Bagheri fit domain: theta <= 50 deg
+    ({"theta_deg": "60"}, "--theta-deg"),  # Bagheri fit domain: theta <= 50 deg
 ]
 
 
@@ -95,21 +97,26 @@ def test_bad_values(values, param):
 def test_extrapolation_allowed_with_flag():
     with pytest.warns(Warning):
         capillary._warned.clear()
-        p, _ = P.from_mapping({"volume": "1e-17", "allow_extrapolation": "true"})
+        p, _ = P.from_mapping({"volume": "3e-19", "allow_extrapolation": "true"})
     assert P.derive(p).extrapolated
+    # so far outside the fit that its force turns negative: refused, not run
+    with pytest.warns(Warning):
+        p, _ = P.from_mapping({"volume": "1e-17", "allow_extrapolation": "true"})
+    with pytest.raises(ParameterError, match="F0 = -"):
+        P.derive(p)
 
 
 def test_command_line_and_table(tmp_path):
     table = tmp_path / "t.table"
     table.write_text("# sweep\nn alpha! theta_deg description\n16 1.1 20 first  # one\n"
                      "\n= 2.0 = second\n")
-    rows = P.read_table(table)
+    rows = batch_table.read_table(table)
     assert rows == {3: {"n": "16", "alpha": "1.1", "theta_deg": "20", "description": "first"},
                     5: {"n": "16", "alpha": "2.0", "theta_deg": "20", "description": "second"}}
-    p, o = P.parse_args(["--alpha", "3"], "x", "y", environ={"YADE_BATCH": f"{table}:5"})
+    p, o = options.parse_args(["--alpha", "3"], "x", "y", environ={"YADE_BATCH": f"{table}:5"})
     assert (p.n, p.alpha, p.theta_deg) == (16, 3.0, 20.0)  # command line beats the table
     with pytest.raises(ParameterError):
-        P.parse_args([], "x", "y", environ={"YADE_BATCH": f"{table}:4"})
+        options.parse_args([], "x", "y", environ={"YADE_BATCH": f"{table}:4"})
 
 
 def test_table_values_are_data_not_code(tmp_path):
@@ -119,7 +126,7 @@ def test_table_values_are_data_not_code(tmp_path):
     table = tmp_path / "t.table"
     table.write_text(f"n alpha\n__import__('os').remove('{victim}') 1.5\n")
     with pytest.raises(ParameterError) as err:
-        P.parse_args([], "x", "y", environ={"YADE_BATCH": f"{table}:2"})
+        options.parse_args([], "x", "y", environ={"YADE_BATCH": f"{table}:2"})
     assert err.value.param == "--n"
     assert victim.exists()
 

@@ -12,12 +12,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 import capillary as cap
-import fastchain
+import kernel
 import parameters as P
-import runio
-from conftest import PY, ROOT, chain_fast, chain_yade, run_cmd
+import rundir
+from conftest import PY, ROOT, fast_chain, chain_yade, run_cmd
 from errors import ParameterError
-from summary import deterministic_part
+from outcome import deterministic_part
 
 # (command-line arguments, parameter the error must name)
 BAD_INPUT = [
@@ -55,7 +55,7 @@ def _assert_one_line_error(proc, param):
 @pytest.mark.parametrize("args, param", BAD_INPUT, ids=[" ".join(a) for a, _ in BAD_INPUT])
 @pytest.mark.parametrize("engine", ["fast", "yade"])
 def test_bad_input_rejected(engine, args, param, tmp_path):
-    run = chain_fast if engine == "fast" else chain_yade
+    run = fast_chain if engine == "fast" else chain_yade
     proc = run(*args, "--out", tmp_path / "run")
     _assert_one_line_error(proc, param)
     assert list(tmp_path.iterdir()) == []  # nothing written, not even a temp directory
@@ -63,7 +63,7 @@ def test_bad_input_rejected(engine, args, param, tmp_path):
 
 def test_unwritable_output_rejected(tmp_path):
     (tmp_path / "file").write_text("x")
-    for run in (chain_fast, chain_yade):
+    for run in (fast_chain, chain_yade):
         proc = run("--n", 5, "--out", tmp_path / "file" / "run")
         _assert_one_line_error(proc, "--out")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
@@ -71,7 +71,7 @@ def test_unwritable_output_rejected(tmp_path):
 
 def test_default_output_nothing_written_on_error():
     before = sorted((ROOT / "runs").iterdir()) if (ROOT / "runs").exists() else []
-    proc = chain_fast("--alpha", "1.0")
+    proc = fast_chain("--alpha", "1.0")
     _assert_one_line_error(proc, "--alpha")
     after = sorted((ROOT / "runs").iterdir()) if (ROOT / "runs").exists() else []
     assert before == after
@@ -94,7 +94,7 @@ def test_sweep_and_extract_reject_bad_input(tmp_path):
 @pytest.mark.parametrize("engine", ["fast", "yade"])
 def test_overlap_guard(engine, tmp_path):
     """Soft spheres: impacts go far beyond Hertz's small overlaps; the run stops, no summary."""
-    run = chain_fast if engine == "fast" else chain_yade
+    run = fast_chain if engine == "fast" else chain_yade
     proc = run("--n", 16, "--alpha", 2, "--young", "1e6", "--out", tmp_path / "run")
     assert proc.returncode == 3
     assert "error: numerical:" in proc.stderr and "overlap" in proc.stderr
@@ -103,30 +103,21 @@ def test_overlap_guard(engine, tmp_path):
 
 def test_nonfinite_guard_fast_kernel():
     """NaN positions stop a chain with status NONFINITE and leave the others running."""
-    import fastbatch
+    import batch
     p = P.make(n=6, alpha=2.0)
-    d = P.derive(p)
-    s_off, b_off, fpar, ipar, coeffs, tables, x, intact = fastbatch._pack(
-        [fastbatch.Job(p, d, P.OutputOptions(), None)] * 2)
-    x[3] = math.nan
-    nb, ne = b_off[-1], len(p.front_eps)
-    status = np.zeros(2, np.int64)
-    fastchain.advance(s_off, b_off, fpar, ipar, coeffs, tables, np.asarray(p.front_eps), x,
-                      np.zeros_like(x), intact, np.zeros(nb, np.bool_), np.zeros(nb),
-                      np.zeros(nb), np.zeros((ne, nb), np.bool_), np.zeros((ne, nb)),
-                      np.zeros(nb), np.zeros(2, np.int64), status, np.zeros(2, np.int64),
-                      np.zeros(5), np.zeros(5), np.zeros((4096, 5), np.int64),
-                      np.zeros((4096, 3)), np.zeros((64, 3), np.int64), np.zeros(64),
-                      np.zeros(4096), np.zeros(4096), 10)
-    assert status.tolist() == [fastchain.NONFINITE, fastchain.RUNNING]
+    chains, state = batch.pack([P.RunSpec("fast", p, P.OutputOptions())] * 2)
+    state.x[3] = math.nan
+    kernel.advance(chains, state, batch.buffers(chains, 4096, 128), 10)
+    assert state.status.tolist() == [kernel.NONFINITE, kernel.RUNNING]
 
 
 def test_time_limit_through_sweep(tmp_path):
-    import sweep
-    pts = sweep.build_points("tl", "fast", {"alpha": ["2"], "n": ["16"]}, {"t_max": "1e-7"},
+    import executors
+    import grids
+    pts = grids.build_points("tl", "fast", {"alpha": ["2"], "n": ["16"]}, {"t_max": "1e-7"},
                              root=tmp_path)
-    rep = sweep.run_sweep("tl", pts, progress=False, root=tmp_path)
-    assert rep["time_limit"] == 1 and "1 hit the time limit" in sweep.report_line(rep)
+    rep = executors.run_sweep("tl", pts, progress=False, root=tmp_path)
+    assert rep["time_limit"] == 1 and "1 hit the time limit" in executors.report_line(rep)
 
 
 # --- property-based ---------------------------------------------------------------------------
@@ -192,35 +183,35 @@ def test_kill9_run_then_rerun(engine, tmp_path):
     """kill -9 mid-run leaves no directory that looks whole; a rerun equals a clean run."""
     args = ["--n", "32", "--alpha", "1.5"] if engine == "yade" else ["--n", "512", "--alpha", "3"]
     script = (["yade", "-n", "-x", str(ROOT / "yade-scripts" / "chain.py")] if engine == "yade"
-              else [PY, str(ROOT / "fast-engine" / "chain_fast.py")])
+              else [PY, str(ROOT / "fast-engine" / "fast_chain.py")])
     out = tmp_path / "run"
     for attempt in range(3):
         _kill_at_random(script + args + ["--out", str(out)], (0.5, 2.0), attempt)
-        assert not out.exists() or runio.is_complete(out)
+        assert not out.exists() or rundir.is_complete(out)
     proc = run_cmd(script + args + ["--out", str(out)])
     assert proc.returncode == 0, proc.stderr
     clean = tmp_path / "clean"
     assert run_cmd(script + args + ["--out", str(clean)]).returncode == 0
-    assert (deterministic_part(runio.check_complete(out))
-            == deterministic_part(runio.check_complete(clean)))
+    assert (deterministic_part(rundir.check_complete(out))
+            == deterministic_part(rundir.check_complete(clean)))
 
 
 # --- determinism --------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("engine", ["fast", "yade"])
 def test_same_inputs_same_outputs(engine, tmp_path):
-    run = chain_fast if engine == "fast" else chain_yade
+    run = fast_chain if engine == "fast" else chain_yade
     for name in ("a", "b"):
         assert run("--n", 12, "--alpha", 1.3, "--out", tmp_path / name).returncode == 0
     sa, sb = (json.loads((tmp_path / n / "summary.json").read_text()) for n in "ab")
     assert json.dumps(deterministic_part(sa)) == json.dumps(deterministic_part(sb))
-    for f in runio.DATA_FILES:
+    for f in rundir.DATA_FILES:
         assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes()
 
 
 def test_noise_reproducible_from_seed(tmp_path):
     for name, seed in (("a", 7), ("b", 7), ("c", 8)):
-        proc = chain_fast("--n", 24, "--alpha", 1.5, "--noise", "1e-12", "--seed", seed,
+        proc = fast_chain("--n", 24, "--alpha", 1.5, "--noise", "1e-12", "--seed", seed,
                           "--out", tmp_path / name)
         assert proc.returncode == 0, proc.stderr
     s = {n: json.loads((tmp_path / n / "summary.json").read_text()) for n in "abc"}

@@ -1,11 +1,11 @@
-"""postprocess/report.py: the report builds in CI from the tiny grids, and it is traceable.
+"""postprocess/make_report.py: the report builds in CI from the tiny grids, and it is traceable.
 
 One tiny report is built (module fixture, --tiny, temporary runs root and
 output; about half a minute), then checked: every section present in both
 renderings, every image exists and is non-empty (and in the HTML every img
 src is a data: URI), every number of claims.json recomputed from its CSV
 source and every verdict from its tests, a few numbers recomputed by hand
-with pandas (independently of report_sources), and the page loaded in
+with pandas (independently of report.sources), and the page loaded in
 headless Chromium (no console errors, not blank).
 """
 import base64
@@ -20,11 +20,10 @@ import pytest
 
 from conftest import PY, ROOT, run_cmd
 
-import report_claims
-import report_sources
+from report import build, check, claims, sources
 
-SCRIPT = str(ROOT / "postprocess" / "report.py")
-CHECK = str(ROOT / "postprocess" / "report_check.py")
+SCRIPT = str(ROOT / "postprocess" / "make_report.py")
+CHECK = str(ROOT / "postprocess" / "check_report.py")
 SECTIONS = [("claims", "1. Paper claims, checked"), ("models", "2. Capillary model comparison"),
             ("native", "3. Plain YADE, configured"), ("engines", "4. Engines"),
             ("numerics", "5. Numerics"), ("contact", "6. Contact"),
@@ -65,6 +64,17 @@ def test_every_section_present(tiny):
         assert re.search(rf"<h2>{re.escape(title)}", page), title
         assert re.search(rf"^## {re.escape(title)}", md, re.M), title
     assert "TINY CI MODE" in page and "TINY CI MODE" in md
+    assert re.findall(r'<section id="([^"]+)">', page) == [sid for sid, _ in SECTIONS]
+
+
+def test_sections_share_one_interface():
+    """The builder iterates one ordered list of modules, each with build(ctx) -> Section."""
+    import inspect
+    names = [m.__name__.rsplit(".", 1)[-1] for m in build.SECTIONS]
+    assert names == ["paper", "models", "native", "engines", "numerics", "contact",
+                     "provenance"]
+    for module in build.SECTIONS:
+        assert list(inspect.signature(module.build).parameters) == ["ctx"], module.__name__
 
 
 def test_images_embedded_and_present(tiny):
@@ -96,7 +106,7 @@ def _same(a, b):
 def _recompute(block, out):
     values = {}
     for q in block["numbers"]:
-        v = report_sources.evaluate(q["source"], out, values)
+        v = sources.evaluate(q["source"], out, values)
         values[q["id"]] = v
         assert _same(q["value"], v), (q["id"], q["value"], v)
         if "derived" not in q["source"]:
@@ -104,11 +114,11 @@ def _recompute(block, out):
             assert q["source"]["column"] in pd.read_csv(out / q["source"]["file"], nrows=0)
     tests = []
     for t in block["tests"]:
-        test = report_claims.Test(t["text"], t["number"], t["op"], t["threshold"])
+        test = claims.Test(t["text"], t["number"], t["op"], t["threshold"])
         test.check(values)
         assert test.passed == t["passed"], t
         tests.append(test)
-    assert report_claims.verdict(tests) == block["verdict"]
+    assert claims.verdict(tests) == block["verdict"]
     return values
 
 
@@ -135,7 +145,7 @@ def test_claim_numbers_shown_on_the_page(tiny):
 
 
 def test_some_numbers_by_hand(tiny):
-    """Independent of report_sources: plain pandas on data/paper.csv."""
+    """Independent of report.sources: plain pandas on data/paper.csv."""
     out, _, _ = tiny
     vals = {q["id"]: q["value"] for c in _claims(out)["claims"] for q in c["numbers"]}
     df = pd.read_csv(out / "data" / "paper.csv")
@@ -166,12 +176,11 @@ def test_page_in_headless_chromium(tiny):
     import shutil
     if not shutil.which("chromium") and not Path("/usr/bin/chromium").exists():
         pytest.skip("chromium is not installed")
-    import report_check
     out, _, _ = tiny
-    res = report_check.check_page(out / "index.html", out / "screenshot.png", timeout=90)
+    res = check.check_page(out / "index.html", out / "screenshot.png", timeout=90)
     assert res["ok"], res["problems"]
     assert res["images"] >= 10 and len(res["sections"]) == 7
-    assert res["screenshot_nonwhite"] > report_check.MIN_NONWHITE
+    assert res["screenshot_nonwhite"] > check.MIN_NONWHITE
     proc = run_cmd([PY, CHECK, "--page", str(out / "index.html"), "--screenshot",
                     str(out / "screenshot.png")], timeout=120)
     assert proc.returncode == 0 and "OK" in proc.stdout, proc.stdout + proc.stderr
@@ -181,11 +190,10 @@ def test_check_catches_a_bad_page(tmp_path):
     import shutil
     if not shutil.which("chromium") and not Path("/usr/bin/chromium").exists():
         pytest.skip("chromium is not installed")
-    import report_check
     page = tmp_path / "bad.html"
     page.write_text('<!DOCTYPE html><html><body><img src="missing.png" alt="m">'
                     '<script>undefinedFunction();</script></body></html>')
-    res = report_check.check_page(page, None, timeout=90)
+    res = check.check_page(page, None, timeout=90)
     text = "\n".join(res["problems"])
     assert not res["ok"]
     assert "Uncaught" in text and "not a data: URI" in text and "blank" in text
@@ -204,13 +212,13 @@ def test_help_and_refusal(tmp_path):
 
 
 def test_sources_aggregations():
-    """report_sources on a small table: every aggregation and derived operation."""
+    """report.sources on a small table: every aggregation and derived operation."""
     import tempfile
     df = pd.DataFrame({"n": [16, 16, 32, 32], "alpha": [1.0, 2.0, 1.0, 2.0],
                        "L": [2, 8, 2, 8], "v": [5.0, 3.0, 4.0, 6.0]})
     with tempfile.TemporaryDirectory() as d:
         df.to_csv(Path(d) / "t.csv", index=False)
-        ev = lambda **s: report_sources.evaluate(dict(file="t.csv", **s), d)  # noqa: E731
+        ev = lambda **s: sources.evaluate(dict(file="t.csv", **s), d)  # noqa: E731
         assert ev(column="v", agg="min") == 3.0
         assert ev(column="v", agg="max", query="n == 16") == 5.0
         assert ev(column="v", agg="count", query="alpha > 1") == 2
@@ -219,10 +227,10 @@ def test_sources_aggregations():
         assert ev(column="v", agg="all_equal", group_by="alpha") == 0.0
         assert ev(column="L", agg="expfit_b", x="alpha") == pytest.approx(math.log(4))
         assert ev(column="L", agg="expfit_r2", x="alpha") == pytest.approx(1.0)
-        with pytest.raises(report_sources.SourceError):
+        with pytest.raises(sources.SourceError):
             ev(column="v", agg="first")
         vals = {"a": 2.0, "b": 8.0}
-        assert report_sources.derive({"derived": "ratio", "of": ["b", "a"]}, vals) == 4.0
-        assert report_sources.derive({"derived": "absdiff", "of": ["a"], "const": 2.5}, vals) == 0.5
-        assert report_sources.derive({"derived": "abslogratio", "of": ["a", "b"]}, vals) == \
+        assert sources.derive({"derived": "ratio", "of": ["b", "a"]}, vals) == 4.0
+        assert sources.derive({"derived": "absdiff", "of": ["a"], "const": 2.5}, vals) == 0.5
+        assert sources.derive({"derived": "abslogratio", "of": ["a", "b"]}, vals) == \
             pytest.approx(math.log(4))

@@ -6,11 +6,11 @@ import subprocess
 import time
 
 import pandas as pd
-import pytest
 
 import grids
-import runio
-import sweep
+import rundir
+import aggregate
+import executors
 from conftest import PY, ROOT, run_cmd
 
 VOLATILE = ["wall_time_s"]  # legitimately differs between two runs of the same inputs
@@ -48,7 +48,7 @@ def test_make_j2_sweep_killed_then_resumed(tmp_path):
         proc.wait(timeout=30)
         for d in (tmp_path / "runs" / "kill").iterdir():
             if not d.name.startswith("."):
-                assert runio.is_complete(d), d  # a final name is always a whole run
+                assert rundir.is_complete(d), d  # a final name is always a whole run
     proc = run_cmd(cmd, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "sweep kill: 18 points:" in proc.stdout and "0 failed" in proc.stdout
@@ -62,29 +62,29 @@ def test_make_j2_sweep_killed_then_resumed(tmp_path):
 
 def test_aggregate_independent_of_finishing_order(tmp_path):
     axes = {"alpha": ["1.1", "1.6", "2.4"], "n": ["12", "20"]}
-    forward = sweep.build_points("order", "fast", axes, {}, root=tmp_path / "a")
-    backward = sweep.build_points("order", "fast", axes, {}, root=tmp_path / "b")[::-1]
-    sweep.run_sweep("order", forward, jobs=2, progress=False, root=tmp_path / "a")
+    forward = grids.build_points("order", "fast", axes, {}, root=tmp_path / "a")
+    backward = grids.build_points("order", "fast", axes, {}, root=tmp_path / "b")[::-1]
+    executors.run_sweep("order", forward, jobs=2, progress=False, root=tmp_path / "a")
     for p in backward:  # one at a time, the other way round
-        sweep.run_sweep("order", [p], jobs=1, progress=False, root=tmp_path / "b")
-    a = sweep.aggregate("order", root=tmp_path / "a", results=tmp_path / "ra")
-    b = sweep.aggregate("order", root=tmp_path / "b", results=tmp_path / "rb")
+        executors.run_sweep("order", [p], jobs=1, progress=False, root=tmp_path / "b")
+    a = aggregate.rebuild("order", root=tmp_path / "a", results=tmp_path / "ra")
+    b = aggregate.rebuild("order", root=tmp_path / "b", results=tmp_path / "rb")
     pd.testing.assert_frame_equal(a.drop(columns=VOLATILE), b.drop(columns=VOLATILE))
     assert a.run.tolist() == sorted(a.run.tolist(), key=lambda r: (int(r.split("-")[1][1:]),
                                                                   float(r.split("-")[2][1:])))
 
 
 def test_corrupted_run_is_redone_never_aggregated(tmp_path):
-    pts = sweep.build_points("corrupt", "fast", {"alpha": ["1.5", "2"], "n": ["10"]}, {},
+    pts = grids.build_points("corrupt", "fast", {"alpha": ["1.5", "2"], "n": ["10"]}, {},
                              root=tmp_path)
-    sweep.run_sweep("corrupt", pts, progress=False, root=tmp_path)
+    executors.run_sweep("corrupt", pts, progress=False, root=tmp_path)
     victim = pts[0].out
     with open(f"{victim}/events.csv", "a") as f:
         f.write("garbage\n")
-    assert len(sweep.aggregate("corrupt", root=tmp_path, results=tmp_path)) == 1
-    rep = sweep.run_sweep("corrupt", pts, progress=False, root=tmp_path)
+    assert len(aggregate.rebuild("corrupt", root=tmp_path, results=tmp_path)) == 1
+    rep = executors.run_sweep("corrupt", pts, progress=False, root=tmp_path)
     assert (rep["done"], rep["skipped"]) == (1, 1)
-    assert len(sweep.aggregate("corrupt", root=tmp_path, results=tmp_path)) == 2
+    assert len(aggregate.rebuild("corrupt", root=tmp_path, results=tmp_path)) == 2
 
 
 def test_cli_summary_line_and_rerun(tmp_path):
@@ -108,7 +108,7 @@ def test_yade_batch_table_from_grid(tmp_path):
     batch = run_cmd(["yade-batch", "--job-threads=1", "-j", "2", "--log", f"{tmp_path}/@.log",
                      str(table), str(ROOT / "yade-scripts" / "chain.py")], timeout=300, cwd=tmp_path)
     assert batch.returncode == 0, batch.stdout[-2000:]
-    pts = sweep.build_points("tb", "yade", {"alpha": ["2", "3"], "n": ["5"]}, {}, root=tmp_path)
-    assert all(runio.is_complete(p.out) for p in pts)  # exactly the sweep's run directories
-    rep = sweep.run_sweep("tb", pts, progress=False, root=tmp_path)
+    pts = grids.build_points("tb", "yade", {"alpha": ["2", "3"], "n": ["5"]}, {}, root=tmp_path)
+    assert all(rundir.is_complete(p.out) for p in pts)  # exactly the sweep's run directories
+    rep = executors.run_sweep("tb", pts, progress=False, root=tmp_path)
     assert rep["skipped"] == 2 and rep["done"] == 0

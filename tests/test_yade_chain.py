@@ -8,7 +8,7 @@ from scipy.integrate import quad
 
 import capillary as cap
 import hertz
-import runio
+import rundir
 from conftest import chain_yade, run_cmd, yade_json, ROOT
 from consistency import assert_consistent_summary
 
@@ -97,7 +97,7 @@ def test_low_alpha_gives_dimers(run_16_105):
 
 def test_run_directory_schema(run_16_105):
     out, _ = run_16_105
-    s = runio.check_complete(out)
+    s = rundir.check_complete(out)
     assert_consistent_summary(s)
     for key in ("n", "alpha", "alpha_requested", "S0", "S_r", "dt", "steps", "t_end", "ended_by",
                 "n_broken", "broken_fraction", "fragment_lengths", "first_fragment_length",
@@ -106,16 +106,16 @@ def test_run_directory_schema(run_16_105):
         assert key in s
     assert s["engine"] == "yade" and s["versions"]["yade"] == "2023.02a"
     assert set(s["front_velocity_by_eps"]) == {"1e-16", "1e-12", "1e-08", "0.0001", "0.01"}
-    events = runio.read_events(out)
-    assert tuple(events.columns) == runio.EVENT_COLUMNS
-    assert set(events.kind) <= set(runio.EVENT_KINDS)
+    events = rundir.read_events(out)
+    assert tuple(events.columns) == rundir.EVENT_COLUMNS
+    assert set(events.kind) <= set(rundir.EVENT_KINDS)
     assert (events.kind == "rupture").sum() == s["n_broken"] - 1
     assert events.t_s.is_monotonic_increasing or (events.groupby("step").t_s.min().diff().dropna() >= 0).all()
-    final = runio.read_final(out)
-    assert tuple(final.columns) == runio.FINAL_COLUMNS and len(final) == 16
+    final = rundir.read_final(out)
+    assert tuple(final.columns) == rundir.FINAL_COLUMNS and len(final) == 16
     assert np.bincount(final.fragment)[1:].tolist() == s["fragment_lengths"]
-    snaps = runio.read_snapshots(out)
-    assert tuple(snaps.columns) == runio.SNAPSHOT_COLUMNS
+    snaps = rundir.read_snapshots(out)
+    assert tuple(snaps.columns) == rundir.SNAPSHOT_COLUMNS
     assert snaps.step.max() == s["steps"] and snaps.step.min() == 0
     assert (out / "final.png").stat().st_size > 10000
 
@@ -144,5 +144,5 @@ def test_yade_batch_table(tmp_path):
                    cwd=tmp_path)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     for name, n in (("b1", 5), ("b2", 6)):
-        s = runio.check_complete(tmp_path / name)
+        s = rundir.check_complete(tmp_path / name)
         assert s["n"] == n

@@ -9,20 +9,14 @@ approximation; Lian, Thornton & Adams, J. Colloid Interface Sci. 161, 138
 (as given in the project's SPEC.md, section 4).
 """
 import math
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import quad, simpson, solve_ivp
 from scipy.optimize import brentq
 
-_LAWS = str(Path(__file__).resolve().parents[1] / "contact-laws")
-if _LAWS not in sys.path:
-    sys.path.insert(0, _LAWS)
-
-import young_laplace as yl  # noqa: E402
+import young_laplace as yl
 
 DEG = math.pi / 180
 # the project's main case (SPEC.md section 1)

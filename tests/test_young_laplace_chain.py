@@ -6,7 +6,7 @@ import pytest
 
 import parameters as P
 import young_laplace as yl
-from conftest import chain_fast, chain_yade
+from conftest import fast_chain, chain_yade
 from consistency import assert_consistent_summary
 
 
@@ -27,7 +27,7 @@ def test_willett_rupture_beyond_exact_is_refused():
     assert err.value.param == "--rupture"
 
 
-@pytest.mark.parametrize("run", [chain_fast, chain_yade], ids=["fast", "yade"])
+@pytest.mark.parametrize("run", [fast_chain, chain_yade], ids=["fast", "yade"])
 def test_chain_runs_on_exact_force(run, tmp_path):
     proc = run("--n", 12, "--alpha", 1.5, "--capillary", "young-laplace",
                "--rupture", "young-laplace", "--out", tmp_path / "r")

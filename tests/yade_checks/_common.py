@@ -10,10 +10,8 @@ import json
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-for sub in ("contact-laws", "postprocess", "yade-scripts"):
-    if str(ROOT / sub) not in sys.path:
-        sys.path.insert(0, str(ROOT / sub))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # bootstrap: layout.py
+import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 
 def emit(obj):

@@ -12,7 +12,7 @@ from _common import emit  # noqa: E402
 import numpy as np  # noqa: E402
 from yade.wrapper import Omega  # noqa: E402
 
-import chain  # noqa: E402
+import scene  # noqa: E402
 import parameters  # noqa: E402
 from bridge_engine import BridgeEngine  # noqa: E402
 
@@ -21,9 +21,9 @@ n, alpha, steps = int(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
 p = parameters.make(n=n, alpha=alpha)
 d = parameters.derive(p)
 x0 = parameters.initial_positions(p, d)
-chain.build_scene(p, d, x0)
+scene.build_chain(p, d, x0)
 engine = BridgeEngine(p, d, intact=np.ones(n - 1, bool))
-chain.attach(engine)
+scene.attach(engine)
 O.run(steps, True)
 x = np.array([b.state.pos[0] for b in O.bodies])
 v = np.array([b.state.vel[0] for b in O.bodies])

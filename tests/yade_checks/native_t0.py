@@ -19,7 +19,7 @@ from _common import emit  # noqa: E402
 import numpy as np  # noqa: E402
 from yade.wrapper import Omega  # noqa: E402
 
-import chain  # noqa: E402
+import scene  # noqa: E402
 import native_chain  # noqa: E402
 import parameters  # noqa: E402
 
@@ -36,7 +36,7 @@ out = {"S0": d.S0, "S_r": d.S_r, "params": {"n": n, "alpha": alpha, "law": law,
 for label, cut in (("uncut", ()), ("cut", (0,))):
     native_chain.build_scene(p, d, x0, c, cut=cut)
     monitor = native_chain.NativeMonitor(p, d, c, writer=None, cut=cut)
-    chain.attach(monitor)
+    scene.attach(monitor)
     O.run(1, True)  # step 0: YADE computes the forces at x0, the monitor checks them
     forces = [O.forces.f(i, True)[0] for i in range(n)]
     bridges = {}

@@ -13,7 +13,7 @@ from _common import emit  # noqa: E402
 import numpy as np  # noqa: E402
 from yade.wrapper import Omega  # noqa: E402
 
-import chain  # noqa: E402
+import scene  # noqa: E402
 import parameters  # noqa: E402
 from bridge_engine import BridgeEngine  # noqa: E402
 
@@ -28,20 +28,20 @@ class FreeFlight(BridgeEngine):
         return False
 
 
-def scene(params, x0, intact, free=()):
+def make_scene(params, x0, intact, free=()):
     p = dataclasses.replace(params, n=len(x0))
     d = parameters.derive(p)
-    chain.build_scene(p, d, np.asarray(x0, float))
+    scene.build_chain(p, d, np.asarray(x0, float))
     for i in free:
         O.bodies[i].state.blockedDOFs = "yzXYZ"
     engine = FreeFlight(p, d, intact=intact)
-    chain.attach(engine)
+    scene.attach(engine)
     return p, d, engine
 
 
 if mode == "pull":
     # sphere 2 moves away at constant speed (kinematic); force read at every step
-    p, d, engine = scene(parameters.ChainParams(dt=1e-10), [0.0, 2e-6 - 1e-8], [True])
+    p, d, engine = make_scene(parameters.ChainParams(dt=1e-10), [0.0, 2e-6 - 1e-8], [True])
     speed = 1.0
     O.bodies[1].state.vel = (speed, 0, 0)
     gaps, forces = [], []
@@ -54,7 +54,7 @@ if mode == "pull":
 elif mode == "collide":
     v_imp, A, dt_fraction = float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
     t_c = parameters.derive(parameters.ChainParams()).t_contact
-    p, d, engine = scene(parameters.ChainParams(dissipation=A, dt=t_c / dt_fraction),
+    p, d, engine = make_scene(parameters.ChainParams(dissipation=A, dt=t_c / dt_fraction),
                          [0.0, 2e-6 + 1e-9], [False], free=(0, 1))
     O.bodies[0].state.vel = (v_imp / 2, 0, 0)
     O.bodies[1].state.vel = (-v_imp / 2, 0, 0)
@@ -73,7 +73,7 @@ elif mode == "energy":
     d0 = parameters.derive(p0)
     intact = np.ones(n - 1, bool)
     intact[0] = False
-    p, d, engine = scene(p0, parameters.initial_positions(p0, d0), intact)
+    p, d, engine = make_scene(p0, parameters.initial_positions(p0, d0), intact)
     xs, vs = [], []
     for _ in range(int(sys.argv[4])):
         xs.append([b.state.pos[0] for b in O.bodies])

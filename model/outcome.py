@@ -1,4 +1,4 @@
-"""The outcome of a run and its summary.json (schema: runio.SUMMARY_SCHEMA_VERSION).
+"""The outcome of a run and its summary.json (schema: rundir.SUMMARY_SCHEMA_VERSION).
 
 Both engines fill a `RunResult`; `build_summary` turns it into the summary
 dict, so the schema has one definition.
@@ -10,10 +10,11 @@ from dataclasses import dataclass
 import numpy as np
 
 import fragments
-import runio
+import layout
+import rundir
 
 # Fields that differ between two runs of the same inputs on the same code.
-NONDETERMINISTIC_FIELDS = ("wall_time_s", "created", "versions", "files")
+NONDETERMINISTIC_FIELDS = ("wall_time_s", "created", "versions", "files", "summary_sha256")
 LONG_CHAIN = 64
 
 
@@ -30,6 +31,15 @@ class RunResult:
     front_t: np.ndarray     # (n_eps, n-1) s, front arrival, NaN if never reached
     n_reformed: int
     wall_time_s: float
+
+
+@dataclass
+class Finished:
+    """What became of one RunSpec: its summary, or the error that stopped it (then it
+    has no run directory)."""
+    spec: object
+    summary: dict = None
+    error: str = None
 
 
 def _finite_or_none(x):
@@ -71,7 +81,7 @@ def build_summary(params, derived, engine, result, versions, params_hash, notes=
         auto_notes.append(f"stopped at the time limit t_max = {params.t_max:g} s before the "
                      "chain had collapsed")
     return {
-        "schema_version": runio.SUMMARY_SCHEMA_VERSION,
+        "schema_version": rundir.SUMMARY_SCHEMA_VERSION,
         "engine": engine,
         "params_hash": params_hash,
         "n": params.n,
@@ -123,23 +133,22 @@ def deterministic_part(summary):
 
 def default_out(params, engine):
     """Default run directory: runs/<engine>-n<N>-a<alpha>-<hash of all inputs>."""
-    return runio.ROOT / "runs" / runio.run_name(params.to_dict(), engine)
+    return layout.RUNS / rundir.run_name(params.to_dict(), engine)
 
 
-def finalize(writer, params, derived, engine, result, versions, picture=False, notes=(),
+def finalize(writer, params, derived, engine, result, versions, draw=None, notes=(),
              extra=None):
     """Write final.csv, summary.json (and final.png), commit the run directory.
 
-    Returns the summary dict (`notes` and `extra` as in build_summary).
+    draw: None, or callable(summary, x, fragment, path) that draws final.png
+    (picture.final_picture; the entry point passes it for --picture). Returns
+    the summary dict (`notes` and `extra` as in build_summary).
     """
     summary = build_summary(params, derived, engine, result, versions,
-                            runio.params_hash(params.to_dict(), engine), notes, extra)
+                            rundir.params_hash(params.to_dict(), engine), notes, extra)
     frag = fragments.fragment_ids(result.intact)
-    if picture:
-        import figures_run
-        figures_run.plot_final(result.x, frag, params.radius, writer.tmp / "final.png",
-                               f"n = {params.n}, α = {derived.alpha:.4g}: "
-                               f"{summary['n_fragments']} fragments, {engine} engine")
+    if draw is not None:
+        draw(summary, result.x, frag, writer.tmp / "final.png")
     writer.commit(summary, result.x, result.v, frag)
     return summary
 

@@ -1,12 +1,8 @@
-"""Section 4 of the report: the YADE plugin against the fast engine (results/crosscheck.csv).
+"""Section 4 of the report: the YADE plugin against the fast engine.
 
-The table is made by postprocess/crosscheck.py (`make crosscheck`, needs
-YADE): the same inputs on both engines at n = 32 for ten alpha, compared
-fragment by fragment, rupture time by rupture time and byte by byte. The
-report adds a spot check per capillary law (sweep report-law-check on the
-YADE plugin, one alpha) against the very rows of the study 'models' the
-report uses, so that a fast-engine result that no longer matches the
-plugin (e.g. a stale compiled kernel) cannot go unnoticed.
+results/crosscheck.csv (`make crosscheck`), and every capillary law on the
+YADE plugin (sweep report-law-check) against the rows of the study 'models'
+the report uses. docs/report.md.
 """
 import shutil
 from pathlib import Path
@@ -14,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from report_doc import Section, Table
+from .document import Section, Table
 
 LAW_CHECK = {"full": ("32", "1.1"), "tiny": ("16", "1.05")}   # (n, alpha) in the models grids
 LAWS = ("bagheri", "willett-numeric", "willett-analytic", "rabinovich")
@@ -60,9 +56,9 @@ def summary(df):
 def law_check(ctx):
     """(Table, sentence): every law on the YADE plugin against the study 'models' rows."""
     n, alpha = LAW_CHECK["tiny" if ctx.tiny else "full"]
-    _, yade = ctx.sweep("report-law-check", {"capillary": list(LAWS)},
-                        {"n": n, "alpha": alpha}, engine="yade")
-    _, fast = ctx.study("models")
+    yade = ctx.sweep("report-law-check", {"capillary": list(LAWS)},
+                     {"n": n, "alpha": alpha}, engine="yade").df
+    fast = ctx.study("models").df
     rows, same = [], 0
     cols = [c for c in yade.columns if c.startswith("front_velocity_eps_")]
     for law in LAWS:
@@ -91,9 +87,9 @@ def law_check(ctx):
     return table, words
 
 
-def section(ctx, directory):
+def build(ctx):
     sec = Section("engines", "4. Engines: YADE plugin against the fast engine")
-    df, path = load(directory)
+    df, path = load(ctx.crosscheck)
     if df is None or df.empty:
         sec.p(f"**Not available**: no {path}; make it with `make crosscheck` (needs YADE, "
               "about 40 s).")

@@ -1,33 +1,29 @@
 """Section 3 of the report: the chain in plain YADE (ViscElCapMat), next to the plugin.
 
-Runs yade-scripts/native_chain.py (YADE's own Law2_ScGeom_ViscElCapPhys_Basic
-with CapillarType Willett_numeric; how the chain is set up is in that
-script's docstring and in every run's summary notes) for a few alpha, each
-run directory under <runs root>/report-native/ (skipped when complete), and
-compares it with the fast engine (bit-identical to the plugin) for the same
-capillary law, with and without re-forming bridges, and with the default
-(Bagheri) law: the sweep report-native-ref through the sweep machinery.
+The plain-YADE chains (yade-scripts/native_chain.py, YADE's own
+Law2_ScGeom_ViscElCapPhys_Basic, Willett numeric, bridges re-forming) run as
+the report's sweep report-native on the engine "yade-native"; they are
+compared with the fast engine (bit-identical to the plugin) for the same law,
+with and without re-forming bridges, and with the default Bagheri law (the
+sweep report-native-ref). How the chain is set up: docs/native-chain.md.
 """
 import shutil
-import subprocess
-import sys
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 
-import figures_run
+import layout
 import parameters
-import runio
-from report_doc import Figure, Items, Paragraph, Section, Table
+import picture
+import run_history
+import rundir
 
-ROOT = Path(__file__).resolve().parents[1]
-SCRIPT = ROOT / "yade-scripts" / "native_chain.py"
-ENGINE = "yade-native"
+from .document import Figure, Items, Paragraph, Section, Table
+
+SCRIPT = layout.ROOT / "yade-scripts" / "native_chain.py"
 FULL = {"n": 32, "alphas": (1.01, 1.05, 1.1, 1.15, 1.2, 1.25, 1.5, 2.0, 2.5, 3.0)}
 TINY = {"n": 16, "alphas": (1.5,)}
-TIMEOUT_S = 3600
 US = 1e6
 REFS = {("willett-numeric", "false"): "plugin, Willett numeric, no re-forming",
         ("willett-numeric", "true"): "plugin, Willett numeric, re-forming",
@@ -38,50 +34,27 @@ def grid(ctx):
     return TINY if ctx.tiny else FULL
 
 
-def native_params(n, alpha):
-    """The ChainParams native_chain.py uses for --n N --alpha A (its parse())."""
-    return parameters.make(n=n, alpha=alpha, capillary="willett-numeric", reform_bridges=True)
-
-
-def native_dir(ctx, n, alpha):
-    sweep = ctx.root / ("report-native-tiny" if ctx.tiny else "report-native")
-    return sweep / runio.run_name(native_params(n, alpha).to_dict(), ENGINE)
-
-
-def run_native(out, n, alpha):
-    """One YADE run of native_chain.py into `out`; returns (ok, message)."""
-    cmd = ["yade", "-n", "-x", str(SCRIPT), "--n", str(n), "--alpha", repr(float(alpha)),
-           "--out", str(out)]
-    try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT_S,
-                              cwd=ROOT)
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        return False, f"{type(exc).__name__}: {exc}"
-    if proc.returncode == 0 and runio.is_complete(out):
-        return True, "done"
-    lines = [ln for ln in (proc.stderr + proc.stdout).splitlines() if ln.strip()]
-    return False, f"exit {proc.returncode}: " + (lines[-1] if lines else "no output")
-
-
-def ensure_native(ctx):
-    """{alpha: run directory} of complete native runs, and {alpha: failure message}."""
+def native_runs(ctx):
+    """Data of the sweep report-native (engine yade-native, which imposes re-forming
+    bridges and the Willett numeric law), {alpha: run directory} of its complete runs
+    and {alpha: reason} of its failed ones; with ctx.run_yade false nothing is run."""
     g = grid(ctx)
-    todo = {a: native_dir(ctx, g["n"], a) for a in g["alphas"]}
-    missing = {a: d for a, d in todo.items() if not runio.is_complete(d)}
-    failed = {}
-    if missing:
-        print(f"report: plain YADE: {len(missing)} runs of native_chain.py "
-              f"(n = {g['n']}, about 10-20 s each)", file=sys.stderr, flush=True)
-        next(iter(missing.values())).parent.mkdir(parents=True, exist_ok=True)
-        with ThreadPoolExecutor(max_workers=ctx.jobs) as pool:
-            res = dict(zip(missing, pool.map(lambda kv: run_native(kv[1], g["n"], kv[0]),
-                                             missing.items())))
-        failed = {a: msg for a, (ok, msg) in res.items() if not ok}
-    return {a: d for a, d in todo.items() if a not in failed and runio.is_complete(d)}, failed
+    data = ctx.sweep("report-native", {"alpha": [repr(a) for a in g["alphas"]],
+                                       "n": [str(g["n"])]},
+                     engine="yade-native", run=ctx.run_yade, strict=False)
+    complete = set(data.df["run"]) if len(data.df) else set()
+    runs, failed = {}, {}
+    for spec in data.specs:
+        name = Path(spec.out).name
+        if name in data.failed:
+            failed[spec.params.alpha] = data.failed[name]
+        elif name in complete:
+            runs[spec.params.alpha] = Path(spec.out)
+    return runs, failed
 
 
 def references(ctx):
-    """(file, DataFrame) of the fast-engine references at the native alphas."""
+    """Data of the fast-engine references at the native alphas (report-native-ref)."""
     g = grid(ctx)
     return ctx.sweep("report-native-ref",
                      {"capillary": ["willett-numeric", "bagheri"],
@@ -118,21 +91,15 @@ def cascade_match(native, plugin):
 
 
 def intact_count(run_dir, n):
-    """(t in s, number of intact bridges) from events.csv: step function values."""
-    ev = runio.read_events(run_dir)
-    ev = ev[ev["kind"].isin(("cut", "rupture", "reform"))].sort_values("t_s", kind="stable")
-    t = [0.0]
-    c = [n - 1]
-    for tt, kind in zip(ev["t_s"], ev["kind"]):
-        t.append(float(tt))
-        c.append(c[-1] + (1 if kind == "reform" else -1))
-    s = runio.read_summary(run_dir)
-    t.append(float(s["t_end"]))
-    c.append(c[-1])
-    return np.asarray(t), np.asarray(c)
+    """(t in s, number of intact bridges): the step function from t = 0 to the end."""
+    times, states = run_history.bridge_states(rundir.read_events(run_dir), n)
+    count = states.sum(axis=1)
+    t_end = float(rundir.read_summary(run_dir)["t_end"])
+    return (np.concatenate([[0.0], times[1:], [t_end]]),
+            np.concatenate([count[:1], count[1:], count[-1:]]))
 
 
-def fig_intact(ctx, native, ref_df, n):
+def fig_intact(ctx, native, refs, n):
     """Intact bridges against time, native YADE vs the plugin, for up to three alphas."""
     want = [a for a in (1.1, 1.5, 2.0, 1.2) if a in native][:3] or list(native)[:3]
     fig, axes = plt.subplots(1, len(want), figsize=(5.2 * len(want), 4.2), squeeze=False)
@@ -142,10 +109,10 @@ def fig_intact(ctx, native, ref_df, n):
         for (law, reform), label, color, ls in (
                 (("willett-numeric", "false"), REFS[("willett-numeric", "false")], "k", "-"),
                 (("willett-numeric", "true"), REFS[("willett-numeric", "true")], "tab:blue", "--")):
-            row = ref_row(ref_df, law, reform, a)
+            row = ref_row(refs.df, law, reform, a)
             if row is None:
                 continue
-            t2, c2 = intact_count(ctx.sweep_dir("report-native-ref") / row["run"], n)
+            t2, c2 = intact_count(refs.run_dir(row["run"]), n)
             ax.step(t2 * US, c2, where="post", color=color, ls=ls, label=label)
         ax.set_xlabel("time t (µs)")
         ax.set_ylabel("intact bridges")
@@ -156,20 +123,20 @@ def fig_intact(ctx, native, ref_df, n):
     return ctx.save(fig, "native_intact_bridges")
 
 
-def fig_final(ctx, native, ref_df, n, alpha):
+def fig_final(ctx, native, refs, n, alpha):
     """Final configurations at one alpha: plugin without / with re-forming, plain YADE."""
     rows = []
     for (law, reform) in (("willett-numeric", "false"), ("willett-numeric", "true")):
-        row = ref_row(ref_df, law, reform, alpha)
+        row = ref_row(refs.df, law, reform, alpha)
         if row is not None:
-            rows.append((REFS[(law, reform)], ctx.sweep_dir("report-native-ref") / row["run"]))
+            rows.append((REFS[(law, reform)], refs.run_dir(row["run"])))
     rows.append(("plain YADE (ViscElCapMat)", native[alpha]))
     fig, axes = plt.subplots(len(rows), 1, figsize=(11, 0.75 * len(rows) + 1.2), sharex=True,
                              squeeze=False)
     R = parameters.ChainParams().radius
     for ax, (label, d) in zip(axes[:, 0], rows):
-        final = runio.read_final(d)
-        figures_run.draw_chain(ax, final["x_m"].to_numpy(), final["fragment"].to_numpy(), R)
+        final = rundir.read_final(d)
+        picture.draw_chain(ax, final["x_m"].to_numpy(), final["fragment"].to_numpy(), R)
         ax.set_ylim(-1.7 * R * US, 1.7 * R * US)
         ax.set_xlim(final["x_m"].min() * US - 2.5, final["x_m"].max() * US + 2.5)
         ax.set_aspect("equal")
@@ -184,15 +151,15 @@ def fig_final(ctx, native, ref_df, n, alpha):
     return ctx.save(fig, "native_final_configurations")
 
 
-def comparison_rows(native, ref_df, ref_dir):
+def comparison_rows(native, refs):
     """Per alpha: native vs references; also the numbers the text is generated from."""
     rows, facts = [], []
     for a, d in sorted(native.items()):
-        s = runio.read_summary(d)
-        wn = ref_row(ref_df, "willett-numeric", "false", a)
-        wr = ref_row(ref_df, "willett-numeric", "true", a)
-        bg = ref_row(ref_df, "bagheri", "false", a)
-        plugin = runio.read_summary(Path(ref_dir) / wn["run"]) if wn is not None else None
+        s = rundir.read_summary(d)
+        wn = ref_row(refs.df, "willett-numeric", "false", a)
+        wr = ref_row(refs.df, "willett-numeric", "true", a)
+        bg = ref_row(refs.df, "bagheri", "false", a)
+        plugin = rundir.read_summary(refs.run_dir(wn["run"])) if wn is not None else None
         same_set, tdiff, ncasc = cascade_match(s, plugin) if plugin else (None, float("nan"), 0)
         frag = " ".join(map(str, s["fragment_lengths"]))
         vel = s["front_velocity"]
@@ -282,9 +249,8 @@ def setup_items(summary):
     return items
 
 
-def section(ctx, run_yade=True):
+def build(ctx):
     sec = Section("native", "3. Plain YADE, configured")
-    g = grid(ctx)
     sec.p("What a YADE user gets without this project: the same chain built only from YADE's "
           "own laws, `ViscElCapMat` with `Law2_ScGeom_ViscElCapPhys_Basic` and "
           "CapillarType Willett_numeric (yade-scripts/native_chain.py). YADE's law switches "
@@ -292,41 +258,39 @@ def section(ctx, run_yade=True):
           "and re-forms it at every later contact, so the initial bridges (all at S0 > 0) need "
           "care; how the script did it is quoted below from its run summaries.")
     if not SCRIPT.is_file():
-        sec.p(f"**Not available**: {SCRIPT.relative_to(ROOT)} does not exist in this checkout, "
-              "so this section has no results. Nothing here is estimated.")
+        sec.p(f"**Not available**: {SCRIPT.relative_to(layout.ROOT)} does not exist in this "
+              "checkout, so this section has no results. Nothing here is estimated.")
         return sec
     if not shutil.which("yade"):
         sec.p("**Not available**: no `yade` executable on PATH; this section has no results.")
         return sec
-    if not run_yade and not any(runio.is_complete(native_dir(ctx, g["n"], a))
-                                for a in g["alphas"]):
+    native, failed = native_runs(ctx)
+    if not native and not ctx.run_yade:
         sec.p("**Not run** (--no-yade) and no earlier runs on disk.")
         return sec
-    native, failed = ensure_native(ctx) if run_yade else (
-        {a: native_dir(ctx, g["n"], a) for a in g["alphas"]
-         if runio.is_complete(native_dir(ctx, g["n"], a))}, {})
     if failed:
         sec.add(Paragraph("**Failed runs** of native_chain.py (left out): "
                           + "; ".join(f"α = {a:g}: {m}" for a, m in failed.items())))
     if not native:
         sec.p("**No complete plain-YADE run**: the section has no results.")
         return sec
-    ref_file, ref_df = references(ctx)
-    first = runio.read_summary(next(iter(native.values())))
+    refs = references(ctx)
+    g = grid(ctx)
+    first = rundir.read_summary(next(iter(native.values())))
     sec.p(f"Setup of the plain-YADE chain (YADE {first['versions'].get('yade')}), from the "
           "notes native_chain.py writes into every summary:")
     sec.add(Items(setup_items(first)))
-    table, facts = comparison_rows(native, ref_df, ctx.sweep_dir("report-native-ref"))
+    table, facts = comparison_rows(native, refs)
     sec.add(table)
     for text in findings(facts):
         sec.p(text)
-    sec.add(Figure(fig_intact(ctx, native, ref_df, g["n"]),
+    sec.add(Figure(fig_intact(ctx, native, refs, g["n"]),
                    "Intact bridges against time: plain YADE (red), the plugin with the same "
                    "Willett-numeric law without re-forming bridges (black, the paper's model "
                    "with another law) and with re-forming (blue dashed). Downward steps are "
                    "ruptures, upward steps re-formed bridges."))
     a_fin = 1.5 if 1.5 in native else sorted(native)[len(native) // 2]
-    sec.add(Figure(fig_final(ctx, native, ref_df, g["n"], a_fin),
+    sec.add(Figure(fig_final(ctx, native, refs, g["n"], a_fin),
                    f"Final configurations at α = {a_fin:g}: the plugin without and with "
                    "re-forming bridges, and plain YADE."))
     sec.p("**Why plain YADE differs.** (1) In contact YADE applies no capillary force, while "

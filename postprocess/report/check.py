@@ -1,21 +1,9 @@
 """Check the report page in headless Chromium: no console errors, offline, images, non-blank.
 
-    /usr/bin/python3 postprocess/report_check.py [--page report/index.html]
-        [--screenshot report/screenshot.png] [--timeout 60]
-
-Starts /usr/bin/chromium headless with remote debugging on a free port and a
-fresh profile, talks the DevTools protocol over a small standard-library
-WebSocket client (no python3-websocket needed), loads the page from file://
-and records: console messages of level error / warning, uncaught exceptions,
-log entries (failed loads, security errors), every network request that is
-not file: or data: (the page must be self-contained), and, evaluated in the
-page, every <img> whose src is not a data: URI or that did not decode. It
-then takes a 1400 x 2000 screenshot and measures it: the fraction of
-non-white pixels and the number of distinct colours (a blank or single-colour
-page fails). Exit status 0 if every check passes, 1 otherwise (the failures
-are printed), 2 if Chromium cannot be started.
+check_page(page) starts /usr/bin/chromium headless with a fresh profile, speaks the
+DevTools protocol over a small standard-library WebSocket client and returns what
+is wrong; postprocess/check_report.py is its command line. The checks: docs/report.md.
 """
-import argparse
 import base64
 import json
 import os
@@ -24,13 +12,11 @@ import shutil
 import socket
 import struct
 import subprocess
-import sys
 import tempfile
 import time
 import urllib.request
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = "/usr/bin/chromium"
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -311,36 +297,3 @@ def check_page(page, screenshot=None, timeout=60):
             "sections": probe["sections"], "page_height_px": probe["height"],
             "screenshot_nonwhite": nonwhite, "screenshot_colours": colours,
             "screenshot_size": size, "events": len(dt.events)}
-
-
-def main(argv=None):
-    ap = argparse.ArgumentParser(prog="postprocess/report_check.py",
-                                 description="Load the report page in headless Chromium and "
-                                             "check it (no console errors, self-contained, images "
-                                             "decode, screenshot not blank).")
-    ap.add_argument("--page", type=Path, default=ROOT / "report" / "index.html",
-                    help="the page (default: report/index.html)")
-    ap.add_argument("--screenshot", type=Path, default=None,
-                    help="where to save the 1400 x 2000 screenshot (default: screenshot.png "
-                         "next to the page)")
-    ap.add_argument("--timeout", type=float, default=60, help="seconds to wait for Chromium")
-    args = ap.parse_args(argv)
-    shot = args.screenshot or args.page.with_name("screenshot.png")
-    try:
-        res = check_page(args.page, shot, args.timeout)
-    except ChromiumError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    for p in res["problems"]:
-        print(f"FAIL: {p}")
-    if "images" in res:
-        print(f"{args.page}: {res['images']} images, {len(res['sections'])} sections, "
-              f"{res['page_height_px']} px tall; screenshot {shot}: "
-              f"{100 * res['screenshot_nonwhite']:.1f} % non-white, "
-              f"{res['screenshot_colours']} colours; "
-              + ("OK" if res["ok"] else f"{len(res['problems'])} problems"))
-    return 0 if res["ok"] else 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -25,6 +25,7 @@ bridge for the front test, skipped while a force still equals its F(0).
 """
 import hashlib
 import os
+from collections import namedtuple
 from pathlib import Path
 
 import capillary
@@ -54,9 +55,16 @@ OPTS = dict(cache=True, error_model="numpy")
 cap_force = numba.njit(inline="always", **OPTS)(capillary.separated_kernel)
 contact_force = numba.njit(inline="always", **OPTS)(hertz.contact_kernel)
 
+# The arrays of a batch of chains (sphere arrays concatenated, chain c's spheres at
+# s_off[c]:s_off[c+1], its bridges at b_off[c]:b_off[c+1]), as three records:
+Chains = namedtuple("Chains", "s_off b_off fpar ipar coeffs tables eps")  # fixed inputs
+State = namedtuple("State", "x v intact contact s_prev f0 reached front_t rupture_t "  # evolving
+                   "step status n_reformed work_s work_f")
+Buffers = namedtuple("Buffers", "ev_i ev_f snap_i snap_f snap_x snap_v")  # events, snapshots
+
 # chain status
 RUNNING, COLLAPSED, TIME_LIMIT, NONFINITE, OVERLAP = range(5)
-# event kinds, in the order of runio.EVENT_KINDS
+# event kinds, in the order of rundir.EVENT_KINDS
 CUT, RUPTURE, FRONT, CONTACT_START, CONTACT_END, REFORM = range(6)
 # per-chain float parameters (columns of `fpar`)
 F_DT, F_TWO_R, F_S_R, F_CONTACT, F_MASS, F_RHO, F_DAMP, F_T_MAX, F_OVERLAP = range(9)
@@ -92,15 +100,18 @@ def _snapshot(snap_i, snap_f, snap_x, snap_v, n_snap, n_rows, c, k, t, x, v, s0,
 
 
 @numba.njit(**OPTS)
-def advance(s_off, b_off, fpar, ipar, coeffs, tables, eps, x, v, intact, contact, s_prev, f0,
-            reached, front_t, rupture_t, step, status, n_reformed, work_s, work_f,
-            ev_i, ev_f, snap_i, snap_f, snap_x, snap_v, max_steps):
+def advance(chains, state, buffers, max_steps):
     """Advance every running chain of the batch by up to `max_steps` steps.
 
-    Returns (events written, snapshots written, sphere rows written). It
-    returns early, with every state consistent, when a buffer could
-    overflow in the next step; call again to continue.
+    chains, state, buffers: a Chains, State and Buffers (arrays updated in
+    place). Returns (events written, snapshots written, sphere rows
+    written). It returns early, with every state consistent, when a buffer
+    could overflow in the next step; call again to continue.
     """
+    s_off, b_off, fpar, ipar, coeffs, tables, eps = chains
+    (x, v, intact, contact, s_prev, f0, reached, front_t, rupture_t, step, status, n_reformed,
+     work_s, work_f) = state
+    ev_i, ev_f, snap_i, snap_f, snap_x, snap_v = buffers
     n_eps = eps.size
     last = n_eps - 1
     ascending = True

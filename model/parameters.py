@@ -1,27 +1,24 @@
-"""Every input of a chain run: defaults, validation, derived values, parsing.
+"""The inputs of a chain run: defaults, valid ranges, validation, derived values.
 
-The single place for the parameters of SPEC.md section 1, the run options
-shared by both engines (the YADE plugin and the fast engine), their units and
-valid ranges, and the quantities derived from them (mass, Hertz constant,
-rupture distance, exactly representable initial spacing, time step). Every
-entry point parses through `parse_args` or `from_mapping`, so a bad value
+The single place for the parameters of SPEC.md section 1 and the run options
+shared by every engine, their units and valid ranges, and the quantities
+derived from them (mass, Hertz constant, rupture distance, exactly
+representable initial spacing, time step). Entry points parse through
+options.parse_args, tables and sweeps through `from_mapping`, so a bad value
 gets the same one-line ParameterError everywhere, before anything is written.
 """
-import argparse
 import dataclasses
 import functools
 import math
-import os
 import re
-import sys
 import warnings
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 import capillary
 import hertz
+import rundir
 from errors import ExtrapolationWarning, ParameterError
 
 CAPILLARY_LAWS = tuple(capillary.LAW_CODES)
@@ -36,6 +33,9 @@ DT_FRACTION = 50        # default dt = t_c / 50 (SPEC.md section 10)
 DT_LIMIT_FRACTION = 10  # refuse dt > t_c / 10: a collision would take < 10 steps
 OVERLAP_LIMIT = 0.2     # a run stops with an error once an overlap exceeds 0.2 R
 N_MAX = 1 << 20
+INT_MAX = 1 << 62       # bound of every other integer option (numpy's int64 holds it)
+ALPHA_RTOL = 1e-6       # the effective alpha must be this close to the requested one
+MAX_WORK = 1e11         # default bound on spheres x steps (--max-work): ~20 min of the fast engine
 
 
 @dataclass(frozen=True)
@@ -76,61 +76,36 @@ class OutputOptions:
     snapshot_every: int = 200
     vtk_every: int = 0
     picture: bool = False
+    max_work: float = MAX_WORK
 
 
-# (attribute, metavar/unit, help). The flag is --attribute with '-' for '_'.
-HELP = {
-    "n": ("N", "number of spheres in the chain, ends fixed (>= 3)"),
-    "alpha": ("ALPHA", "initial stretch S_r/S0 (> 1); the spacing is rounded for exact "
-              "equilibrium and the effective alpha reported"),
-    "radius": ("M", "sphere radius R in m"),
-    "density": ("KG/M3", "sphere density in kg/m^3"),
-    "young": ("PA", "elastic (Young's) modulus E in Pa"),
-    "poisson": ("NU", "Poisson ratio (-1 < nu < 0.5)"),
-    "theta_deg": ("DEG", "contact angle in degrees (0 <= theta < 90)"),
-    "gamma": ("N/M", "surface tension in N/m"),
-    "volume": ("M3", "liquid volume of one bridge in m^3"),
-    "dissipation": ("S", "dissipative constant A of the viscoelastic Hertz force in s"),
-    "capillary": ("LAW", "capillary force law: " + ", ".join(CAPILLARY_LAWS)),
-    "rupture": ("MODEL", "rupture distance: willett (Willett 2000 eq. 15), lian (Lian 1993) or "
-                "young-laplace (largest gap with a Young-Laplace solution); alpha is relative to it"),
-    "reform_bridges": (None, "re-form a broken bridge when its spheres touch again "
-                       "(off by default, as in the paper)"),
-    "front_eps": ("EPS", "front thresholds eps on |F/F(0) - 1|, a comma- or space-separated "
-                  "list in (0, 1); front_velocity uses the smallest"),
-    "front_criterion": ("RULE", "two-sided: |F/F0 - 1| > eps; paper-literal: |F/F0| - 1 > eps "
-                        "(sees only a force that grows)"),
-    "dt": ("S", "time step in s (default: Hertz contact time / 50 at the fastest "
-           "possible impact; at most contact time / 10)"),
-    "t_max": ("S", "simulated time limit in s; a run that reaches it ends with "
-              "ended_by = time_limit"),
-    "seed": ("INT", "random seed for --noise (>= 0)"),
-    "noise": ("M", "amplitude in m of uniform random initial displacements of the "
-              "interior spheres (default 0: exact equilibrium)"),
-    "naive_spacing": (None, "place the spheres at (i-1)(2R + S0) without rounding the spacing: "
-                      "rounding errors of ~1e-21 m then break the exact equilibrium "
-                      "(SPEC.md section 2; for demonstrations)"),
-    "allow_extrapolation": (None, "run the Bagheri law outside its fit domain "
-                            "(1e-6 <= V/R^3 <= 0.1, theta <= 50 deg) with a warning"),
-    "out": ("DIR", "output directory (default runs/<engine>-n<N>-a<ALPHA>-<hash>); "
-            "written atomically, replaced if it exists"),
-    "snapshot_every": ("STEPS", "write all sphere positions every STEPS steps (>= 1)"),
-    "vtk_every": ("STEPS", "write VTK files for ParaView every STEPS steps (0 = never)"),
-    "picture": (None, "also draw the final configuration as final.png in the run directory"),
-}
-FLAGS = {name: "--" + name.replace("_", "-") for name in HELP}
-FLAGS["theta_deg"] = "--theta-deg"
+@dataclass(frozen=True)
+class RunSpec:
+    """One run to do: the engine that runs it, its inputs, its output options
+    (output.out: its run directory). `derived` is computed once, on first use."""
+    engine: str
+    params: ChainParams
+    output: OutputOptions
+
+    @property
+    def out(self):
+        return self.output.out
+
+    @functools.cached_property
+    def derived(self):
+        return derive(self.params)
 
 
-def _flag(name):
-    return FLAGS.get(name, name)
+def flag(name):
+    """The command-line option of parameter `name` ('theta_deg' -> '--theta-deg')."""
+    return "--" + name.replace("_", "-") if name.isidentifier() else name
 
 
 def _number(name, text, kind=float):
     try:
         value = kind(text) if kind is float else int(str(text), 10)
     except (TypeError, ValueError):
-        raise ParameterError(_flag(name), f"not {'an integer' if kind is int else 'a number'}: "
+        raise ParameterError(flag(name), f"not {'an integer' if kind is int else 'a number'}: "
                              f"{text!r}", _valid(name)) from None
     return value
 
@@ -152,11 +127,12 @@ _VALID = {
     "front_criterion": ", ".join(FRONT_CRITERIA),
     "dt": "finite, > 0 s",
     "t_max": "finite, > 0 s",
-    "seed": "integer >= 0",
+    "seed": "integer, 0 <= seed < 2^63",
     "noise": "finite, >= 0 m",
-    "snapshot_every": "integer >= 1",
-    "vtk_every": "integer >= 0",
-    "out": "a writable directory path",
+    "snapshot_every": f"integer, 1 <= STEPS <= {INT_MAX}",
+    "vtk_every": f"integer, 0 <= STEPS <= {INT_MAX}",
+    "max_work": "finite, > 0 sphere-steps",
+    "out": "a new or empty directory, or a run directory to replace",
 }
 
 
@@ -166,7 +142,7 @@ def _valid(name):
 
 def _require(ok, name, problem):
     if not ok:
-        raise ParameterError(_flag(name), problem, _valid(name))
+        raise ParameterError(flag(name), problem, _valid(name))
 
 
 def _positive(name, value, allow_zero=False):
@@ -182,7 +158,7 @@ def _parse_bool(name, text):
         return True
     if t in ("0", "false", "no", "off", ""):
         return False
-    raise ParameterError(_flag(name), f"not a boolean: {text!r}", "true/false, 1/0, yes/no")
+    raise ParameterError(flag(name), f"not a boolean: {text!r}", "true/false, 1/0, yes/no")
 
 
 def _parse_eps(text):
@@ -221,8 +197,8 @@ def _convert(name, value):
 def validate(p):
     """Raise ParameterError for the first invalid field of ChainParams `p`."""
     _require(3 <= p.n <= N_MAX, "n", f"got {p.n}")
-    _require(math.isfinite(p.alpha) and p.alpha > 1, "alpha",
-             f"got {p.alpha!r}; alpha <= 1 puts every bridge beyond rupture")
+    _require(math.isfinite(p.alpha) and p.alpha > 1, "alpha", f"got {p.alpha!r}" + (
+        "; alpha <= 1 puts every bridge beyond rupture" if p.alpha <= 1 else ""))
     for name in ("radius", "density", "young", "gamma", "volume"):
         _positive(name, getattr(p, name))
     _positive("dissipation", p.dissipation, allow_zero=True)
@@ -238,15 +214,19 @@ def validate(p):
     if p.dt is not None:
         _positive("dt", p.dt)
     _positive("t_max", p.t_max)
-    _require(p.seed >= 0, "seed", f"got {p.seed}")
+    _require(0 <= p.seed < 1 << 63, "seed", f"got {p.seed}")
     _positive("noise", p.noise, allow_zero=True)
     if p.capillary == "bagheri":
         theta = math.radians(p.theta_deg)
         if not capillary.in_bagheri_domain(p.volume, p.radius, theta):
-            v = p.volume / p.radius ** 3
+            with np.errstate(all="ignore"):
+                v = p.volume / p.radius ** 3
             where = f"V/R^3 = {v:.4g}, theta = {p.theta_deg:g} deg"
+            # blame what is outside: the angle, or the volume (relative to the radius)
+            culprit = ("--theta-deg" if capillary.in_bagheri_domain(p.volume, p.radius, 0.0)
+                       else "--volume")
             if not p.allow_extrapolation:
-                raise ParameterError("--volume", f"Bagheri law outside its fit domain ({where}); "
+                raise ParameterError(culprit, f"Bagheri law outside its fit domain ({where}); "
                                      "pass --allow-extrapolation to run anyway",
                                      "1e-6 <= V/R^3 <= 0.1 and theta <= 50 deg")
             capillary.check_bagheri_domain(p.volume, p.radius, theta)
@@ -254,22 +234,18 @@ def validate(p):
 
 def validate_output(o):
     """Raise ParameterError if the output options are invalid or not writable."""
-    _require(o.snapshot_every >= 1, "snapshot_every", f"got {o.snapshot_every}")
-    _require(o.vtk_every >= 0, "vtk_every", f"got {o.vtk_every}")
+    _require(1 <= o.snapshot_every <= INT_MAX, "snapshot_every", f"got {o.snapshot_every}")
+    _require(0 <= o.vtk_every <= INT_MAX, "vtk_every", f"got {o.vtk_every}")
+    _positive("max_work", o.max_work)
     if o.out is not None:
         check_writable(o.out)
 
 
 def check_writable(path):
-    """ParameterError unless `path` could be created (or replaced) by this user."""
-    target = Path(path).resolve()
-    if target.exists() and not target.is_dir():
-        raise ParameterError("--out", f"{path} exists and is not a directory", _valid("out"))
-    parent = target.parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
-        raise ParameterError("--out", f"cannot write in {parent}", _valid("out"))
+    """ParameterError unless a run may be written to `path` (rundir.target_problem)."""
+    problem = rundir.target_problem(path)
+    if problem is not None:
+        raise ParameterError("--out", problem, _valid("out"))
 
 
 @dataclass(frozen=True)
@@ -326,8 +302,91 @@ def _table(volume, radius, theta_deg, gamma, S_max, points):
                                                    gamma)])
 
 
+# what a law or formula calls a parameter -> the option the user gave
+_LAW_NAMES = {"V": "volume", "v": "volume", "V/R^3": "volume", "R": "radius",
+              "theta": "theta_deg", "gamma": "gamma"}
+# the inputs that enter derived quantities, in the order a culprit is looked for
+_PHYSICAL = ("radius", "volume", "theta_deg", "density", "young", "poisson", "gamma",
+             "dissipation", "alpha", "dt")
+
+
 def derive(p):
-    """Derived quantities of validated ChainParams `p` (raises ParameterError for dt)."""
+    """Derived quantities of validated ChainParams `p` (SI, Derived).
+
+    Every failure becomes a one-line ParameterError naming the option the
+    user gave: an arithmetic failure (overflow, a domain error), a
+    non-finite or non-positive derived quantity (mass, Hertz constant, S_r,
+    F0, contact time, dt), an effective alpha more than ALPHA_RTOL away from
+    the request, noise that overlaps spheres, a dt above the stability limit.
+    """
+    try:
+        return _checked(_derive(p), p)
+    except ParameterError as exc:
+        if exc.param.lstrip("-") in _LAW_NAMES or exc.param in ("table",):
+            raise _blame(p, exc.problem) from None
+        raise
+    except (ArithmeticError, ValueError) as exc:
+        raise _blame(p, f"derived quantities cannot be computed ({exc})") from None
+
+
+def _blame(p, problem):
+    """ParameterError naming the input whose default value would have made derive work."""
+    defaults = ChainParams()
+    changed = [f for f in _PHYSICAL if getattr(p, f) != getattr(defaults, f)]
+    for name in changed:
+        q = dataclasses.replace(p, **{name: getattr(defaults, name)})
+        try:
+            _checked(_derive(q), q)
+        except (ArithmeticError, ValueError):
+            continue
+        return ParameterError(flag(name), f"{problem} with {flag(name)} {getattr(p, name)!r}",
+                              _valid(name))
+    names = ", ".join(flag(f) for f in changed) or "the defaults"
+    return ParameterError(flag(changed[0]) if changed else "parameters",
+                          f"{problem} (from {names})", "physical values")
+
+
+def _checked(d, p):
+    """d, after the checks derive() promises."""
+    for name, value in (("mass", d.mass), ("rho", d.rho), ("S_r", d.S_r), ("F0", d.F0),
+                        ("contact force", d.contact_force), ("work", d.work),
+                        ("t_contact", d.t_contact), ("dt", d.dt)):
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} = {value!r}")
+    if not (d.S0 > 0 and abs(d.alpha / p.alpha - 1) <= ALPHA_RTOL):
+        raise ParameterError("--alpha", f"S0 = S_r/alpha = {d.S0!r} m is not resolved by the "
+                             f"sphere spacing: effective alpha {d.alpha!r} instead of {p.alpha!r}",
+                             f"an alpha resolved to {ALPHA_RTOL:g}, which every 1 < alpha <= "
+                             f"{_alpha_max(p, d):.3g} is for this radius")
+    if p.noise > 0 and not 2 * p.noise < d.S0:
+        raise ParameterError("--noise", f"{p.noise!r} m can make neighbours touch at t = 0",
+                             f"0 <= noise < S0/2 = {d.S0 / 2:.4g} m")
+    if d.dt > d.dt_limit:
+        raise ParameterError("--dt", f"{d.dt!r} s is above the stability limit",
+                             f"0 < dt <= {d.dt_limit:.4g} s (Hertz contact time / "
+                             f"{DT_LIMIT_FRACTION})")
+    return d
+
+
+def _alpha_max(p, d):
+    """The largest alpha whose effective value the spacing resolves to ALPHA_RTOL."""
+    bits = 53 if p.naive_spacing else SPACING_BITS
+    half_ulp = math.ldexp(0.5, math.frexp(d.spacing)[1] - bits)
+    return d.S_r * ALPHA_RTOL / half_ulp
+
+
+def check_work(params, derived, max_work):
+    """ParameterError if the run could take more than max_work sphere-steps (n x t_max/dt)."""
+    steps = params.t_max / derived.dt
+    work = params.n * steps
+    if not work <= max_work:
+        raise ParameterError("--t-max", f"up to {steps:.3g} steps x {params.n} spheres = "
+                             f"{work:.3g} sphere-steps (t_max / dt = {params.t_max:g} s / "
+                             f"{derived.dt:.4g} s) is more than --max-work {max_work:g}",
+                             "a smaller --t-max or --n, a larger --dt, or a larger --max-work")
+
+
+def _derive(p):
     theta = math.radians(p.theta_deg)
     R = p.radius
     mass = 4.0 / 3.0 * math.pi * R ** 3 * p.density
@@ -337,8 +396,6 @@ def derive(p):
     if not p.naive_spacing:
         spacing = exact_spacing(spacing)
     S0 = spacing - 2.0 * R
-    _require(S0 < S_r, "alpha", f"effective alpha {S_r / S0!r} after rounding the spacing "
-             "is not > 1")
     table = None
     if p.capillary == "young-laplace":
         table = capillary_table(p, S_r)
@@ -359,10 +416,6 @@ def derive(p):
     t_c = float(hertz.contact_time(v_ref, rho, m_eff))
     dt_limit = t_c / DT_LIMIT_FRACTION
     dt = t_c / DT_FRACTION if p.dt is None else p.dt
-    if dt > dt_limit:
-        raise ParameterError("--dt", f"{dt!r} s is above the stability limit",
-                             f"0 < dt <= {dt_limit:.4g} s (Hertz contact time / "
-                             f"{DT_LIMIT_FRACTION})")
     extrapolated = p.capillary == "bagheri" and not bool(
         capillary.in_bagheri_domain(p.volume, R, theta))
     return Derived(theta=theta, mass=mass, m_eff=m_eff, rho=rho, damp=1.5 * p.dissipation * rho,
@@ -423,136 +476,3 @@ def from_mapping(mapping):
     return p, o
 
 
-# --- yade-batch parameter tables, read as data --------------------------------------------
-
-def read_table(path):
-    """Rows of a yade-batch parameter table: {line number: {column: text}}.
-
-    The format of YADE's utils.TableParamReader: '#' starts a comment, the
-    first non-empty line holds column names (a trailing '!' is dropped),
-    '=' repeats the value of the previous row, and a 'description' column is
-    optional. Unlike YADE's readParamsFromTable, nothing is eval()'d.
-    """
-    try:
-        lines = Path(path).read_text().splitlines()
-    except OSError as exc:
-        raise ParameterError("table", f"cannot read {path}: {exc.strerror}", "a readable file")
-    rows, head, previous = {}, None, None
-    for number, raw in enumerate(lines, start=1):
-        cells = re.sub(r"#.*", "", raw).split()
-        if not cells:
-            continue
-        if head is None:
-            head = [c[:-1] if c.endswith("!") else c for c in cells]
-            continue
-        if len(cells) != len(head):
-            raise ParameterError("table", f"{path}:{number} has {len(cells)} values for "
-                                 f"{len(head)} columns", "one value per column")
-        row = {}
-        for col, cell in zip(head, cells):
-            if cell == "=":
-                if previous is None:
-                    raise ParameterError("table", f"{path}:{number} uses '=' on the first row",
-                                         "a value")
-                cell = previous[col]
-            row[col] = cell
-        rows[number] = previous = row
-    return rows
-
-
-def table_row(spec):
-    """The parameter mapping of a 'file:line' spec (as in $YADE_BATCH)."""
-    path, _, line = spec.rpartition(":")
-    try:
-        number = int(line)
-    except ValueError:
-        raise ParameterError("YADE_BATCH", f"not 'table:line': {spec!r}", "file:line") from None
-    rows = read_table(path)
-    if number not in rows:
-        raise ParameterError("YADE_BATCH", f"{path} has no parameter row on line {number}",
-                             ", ".join(map(str, rows)) or "a table with rows")
-    return {k: v for k, v in rows[number].items() if k != "description" and not k.startswith("!")}
-
-
-# --- command line ---------------------------------------------------------------------------
-
-class _Parser(argparse.ArgumentParser):
-    """argparse that reports a mistake as one line and exits with status 2."""
-
-    def error(self, message):
-        raise ParameterError("command line", message, "see --help")
-
-
-def build_parser(prog, description):
-    """The argparse parser of a chain run, shared by both engines' commands."""
-    parser = _Parser(prog=prog, description=description)
-    defaults = {**ChainParams().to_dict(), **dataclasses.asdict(OutputOptions())}
-    defaults["front_eps"] = ",".join(f"{e:g}" for e in DEFAULT_FRONT_EPS)
-    for name, (metavar, text) in HELP.items():
-        if metavar is None:
-            parser.add_argument(_flag(name), dest=name, action="store_true", help=text)
-        else:
-            shown = "" if "default" in text else f" (default: {defaults[name]})"
-            parser.add_argument(_flag(name), dest=name, metavar=metavar, default=None,
-                                help=text + shown)
-    return parser
-
-
-def _glue_negative_values(argv):
-    """['--radius', '-1e-6'] -> ['--radius=-1e-6']: argparse would take '-1e-6' for an option."""
-    valued = {_flag(name) for name, (metavar, _) in HELP.items() if metavar is not None}
-    out, i = [], 0
-    while i < len(argv):
-        token = str(argv[i])
-        if token in valued and i + 1 < len(argv) and str(argv[i + 1]).startswith("-"):
-            try:
-                float(argv[i + 1])
-            except ValueError:
-                pass
-            else:
-                out.append(f"{token}={argv[i + 1]}")
-                i += 2
-                continue
-        out.append(token)
-        i += 1
-    return out
-
-
-def parse_args(argv, prog, description, environ=os.environ):
-    """(ChainParams, OutputOptions) from a command line.
-
-    Values come from, in increasing priority: the defaults, the row of a
-    yade-batch table named by $YADE_BATCH ('file:line'), the command line.
-    """
-    args = vars(build_parser(prog, description).parse_args(_glue_negative_values(argv)))
-    mapping = table_row(environ["YADE_BATCH"]) if environ.get("YADE_BATCH") else {}
-    for name, value in args.items():
-        if value is not None and value is not False:
-            mapping[name] = value
-    return from_mapping(mapping)
-
-
-def fail(exc, stream=sys.stderr):
-    """Print a ParameterError as the one-line message every command uses."""
-    print(f"error: {exc}", file=stream)
-
-
-def to_argv(params, output=None):
-    """Command-line options that reproduce `params` (and `output`) exactly."""
-    argv = []
-    values = params.to_dict()
-    if output is not None:
-        values.update(dataclasses.asdict(output))
-    for name, value in values.items():
-        if name not in HELP or value is None:
-            continue
-        if isinstance(value, bool):
-            if value:
-                argv.append(_flag(name))
-            continue
-        if name == "front_eps":
-            value = ",".join(repr(float(e)) for e in value)
-        elif isinstance(value, float):
-            value = repr(value)
-        argv += [_flag(name), str(value)]
-    return argv

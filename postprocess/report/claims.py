@@ -1,20 +1,14 @@
-"""The paper's claims (SPEC.md section 8), checked against our numbers by stated rules.
+"""The paper's claims (SPEC.md section 8) as threshold tests on traced numbers.
 
-Each claim is a `Claim`: the paper's words, the numbers that test it (each a
-report_sources.Quantity, i.e. CSV file + column + row filter + aggregation),
-threshold tests on those numbers, a verdict computed from the tests by one
-rule (VERDICT_RULE), and the figure that shows it. `claims_json` writes all of
-it to report/claims.json; tests/test_report.py recomputes every number from
-the CSV files and every verdict from the numbers.
-
-The same machinery (Conclusion = tests on numbers) serves the robustness of
-the conclusions to the capillary law (report_models.py).
+A `Claim` holds the paper's words, its numbers (sources.Quantity), the tests,
+the verdict by VERDICT_RULE and its figure; the robustness conclusions of
+models.py are Claims too. `claims_json` is report/claims.json.
 """
 import math
 import operator
 from dataclasses import dataclass, field
 
-import report_sources as rs
+from . import sources as rs
 
 OPS = {"<=": operator.le, ">=": operator.ge, "<": operator.lt, ">": operator.gt,
        "==": operator.eq}
@@ -237,8 +231,13 @@ def check_claims(file, base, ns):
     return [c.evaluate(base) for c in claims]
 
 
-def claims_json(claims, extra=None):
-    """The JSON document of report/claims.json."""
-    return {"verdict_rule": VERDICT_RULE,
-            "source_format": rs.__doc__,
-            "claims": [c.to_json() for c in claims], **(extra or {})}
+def summary_line(claims):
+    """'C1 holds; C2 partly; ...'."""
+    return "; ".join(f"{c.id} {c.verdict}" for c in claims)
+
+
+def claims_json(claim_sets, extra=None):
+    """The JSON document of report/claims.json: every {key: [Claim]} of claim_sets
+    (the sections' Section.claims; "claims" is the paper's), then the extra entries."""
+    return {"verdict_rule": VERDICT_RULE, "source_format": rs.__doc__,
+            **{k: [c.to_json() for c in v] for k, v in claim_sets.items()}, **(extra or {})}

@@ -1,26 +1,25 @@
 """Section 1 of the report: the paper's claims (SPEC.md section 8), checked.
 
-The paper's figures are drawn by postprocess/figures.py's own functions
-(fig1b ... fig5) from the rows of the study 'paper' (data/paper.csv) into
-the report directory; the claims table comes from report_claims.
+The paper's figures are drawn by paper_figures.draw from the rows of the study
+'paper' (data/paper.csv) into the report directory; the claims come from
+claims.check_claims.
 """
 import math
 import re
 from pathlib import Path
 
-import report_claims as rc
-import report_sources as rs
-from report_doc import Figure, Paragraph, Section, Table
+import paper_figures as pf
+
+from . import claims as rc
+from . import sources as rs
+from .document import Figure, Paragraph, Section, Table
 
 PAPER_FIGURES = ("fig1b", "fig2", "fig3", "fig4", "fig5")
-STEMS = {"fig1b": "fig1b_final_configurations", "fig2": "fig2_first_fragment_length",
-         "fig3": "fig3_broken_fraction", "fig4": "fig4_front_velocity",
-         "fig5": "fig5_front_snapshots"}
 CAPTIONS = {
     "fig1b": "Paper fig. 1b: final configurations, n = 32, one row per α; spheres to scale, "
              "one colour per fragment.",
     "fig2": "Paper fig. 2: first fragment length against α for every n (log scale) with the "
-            "exponential fit of postprocess/figures.py (filled points fitted; open points have "
+            "exponential fit of postprocess/fits.py (filled points fitted; open points have "
             "L1 > (n − 1)/2 and are near the cap L1 = n − 1).",
     "fig3": "Paper fig. 3: fraction of broken bridges against α for every n; dotted 1/2.",
     "fig4": "Paper fig. 4: front velocity L/t_(n−1) against α, n = 32, one curve per front "
@@ -31,30 +30,21 @@ CAPTIONS = {
 }
 
 
-def paper_figures(ctx, file):
-    """{figure: png path} drawn by figures.py's functions from data/paper.csv."""
-    import figures
-    res = figures.Results.load(ctx.out / file, ctx.runs_dir("paper"))
-    out = ctx.out
+def paper_figures(ctx, data):
+    """{figure: png path} drawn by paper_figures.draw from the study's rows (PNG only)."""
+    res = pf.Results.load(ctx.out / data.file, data.dir)
+    settings = pf.Settings(dense_root=ctx.root)
     made = {}
-    jobs = {
-        "fig1b": lambda: figures.fig1b(res, out, figures.DEFAULT_N, figures.grids.FIG1B_ALPHAS),
-        "fig2": lambda: figures.fig2(res, out)[0],
-        "fig3": lambda: figures.fig3(res, out),
-        "fig4": lambda: figures.fig4(res, out, figures.DEFAULT_N),
-        "fig5": lambda: figures.fig5(res, out, figures.DEFAULT_N, figures.grids.FIG5_ALPHAS,
-                                     ctx.root, figures.DENSE_EVERY)[0],
-    }
     for name in PAPER_FIGURES:
         try:
-            paths = jobs[name]()
-        except figures.Missing as exc:
+            paths, _ = pf.draw(name, res, ctx.out, settings)
+        except pf.Missing as exc:
             print(f"report: {name}: skipped: {exc}")
             continue
         for p in paths:
             if Path(p).suffix == ".pdf":
                 Path(p).unlink(missing_ok=True)
-        made[name] = out / f"{STEMS[name]}.png"
+        made[name] = ctx.out / f"{pf.STEMS[name]}.png"
     return made
 
 
@@ -73,7 +63,7 @@ def _tests_cell(claim):
 def claims_table(claims, figs):
     rows = []
     for c in claims:
-        fig = next((k for k, v in STEMS.items() if v == c.figure), "")
+        fig = next((k for k, v in pf.STEMS.items() if v == c.figure), "")
         where = fig + ("" if fig in figs else " (not drawn)")
         rows.append([f"**{c.id}** {c.claim}", _numbers_cell(c), _tests_cell(c),
                      f"**{c.verdict}**\n({sum(t.passed is True for t in c.tests)} of "
@@ -122,10 +112,6 @@ def headline(c):
     return f"**{c.id} {c.verdict}** — {c.claim}: {text}."
 
 
-def summary_line(claims):
-    return "; ".join(f"{c.id} {c.verdict}" for c in claims)
-
-
 def comment(claims):
     """A few generated sentences interpreting the numbers (no hand-written numbers)."""
     by = {c.id: c for c in claims}
@@ -161,13 +147,14 @@ def comment(claims):
     return out
 
 
-def section(ctx):
-    """Section 1 and the evaluated claims."""
-    file, df = ctx.study("paper")
+def build(ctx):
+    """Section 1; its claims go to claims.json as "claims"."""
+    data = ctx.study("paper")
+    df = data.df
     ns = sorted(int(n) for n in df["n"].unique())
-    claims = rc.check_claims(file, ctx.out, ns)
-    figs = paper_figures(ctx, file)
-    sec = Section("claims", "1. Paper claims, checked")
+    claims = rc.check_claims(data.file, ctx.out, ns)
+    figs = paper_figures(ctx, data)
+    sec = Section("claims", "1. Paper claims, checked", claims={"claims": claims})
     sec.p(f"From the study *paper* ({len(df)} runs on the fast engine, bit-identical to the "
           f"YADE plugin, section 4): n = {', '.join(map(str, ns))}, "
           f"{df['alpha_requested'].nunique()} values of α from {df['alpha'].min():.3g} to "
@@ -183,4 +170,4 @@ def section(ctx):
             sec.add(Figure(figs[name], CAPTIONS[name]))
     sec.add(sources_table(claims))
     ctx.summary += [headline(c) for c in claims]
-    return sec, claims
+    return sec

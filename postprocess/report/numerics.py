@@ -1,14 +1,8 @@
 """Section 5 of the report: how far the numbers can be trusted.
 
-* Convergence in the time step (results/convergence.csv, `make crosscheck`).
-* Sensitivity of the front velocity to the threshold eps (study paper) and
-  to the front criterion, two-sided vs the paper's literal one (study criterion).
-* Exact initial equilibrium (SPEC section 2) against naive positions (study
-  equilibrium), and the motion ahead of the front from dense reruns (sweep
-  report-equilibrium-dense).
-* Random initial noise (studies noise and noise-free, plus the finer chain
-  lengths of the sweeps report-noise-fine / report-noise-fine-ref): the
-  longest chain whose outcome is still decided by the cut, by DECIDES_RULE.
+Convergence in dt, the front threshold and criterion, exact against naive
+initial spacing, and initial noise (the longest chain the cut still decides,
+by DECIDES_RULE). docs/report.md.
 """
 import math
 
@@ -16,10 +10,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-import figures_run
-import report_claims as rc
-import runio
-from report_doc import Figure, Items, Section, Table
+import run_history
+import rundir
+
+from . import claims as rc
+from .document import Figure, Items, Section, Table
 
 EPS = ("1e-16", "1e-12", "1e-08", "0.0001", "0.01")
 NOISE_FRONT_EPS = 0.01
@@ -235,7 +230,7 @@ def ahead_of_front(run_dir, fronts, n):
     fronts: front events (one eps) of the reference run; at time t the front is at
     the last bridge b reached; spheres b + 2 ... n - 1 (1-based) are ahead.
     """
-    snaps = runio.read_snapshots(run_dir).sort_values(["step", "sphere"])
+    snaps = rundir.read_snapshots(run_dir).sort_values(["step", "sphere"])
     times = snaps["t_s"].to_numpy()[::n]
     x = snaps["x_m"].to_numpy().reshape(-1, n)
     v = snaps["v_m_s"].to_numpy().reshape(-1, n)
@@ -272,17 +267,16 @@ def front_delay(naive_dir, exact_dir, eps):
 
 def fig_equilibrium(ctx, dense, n, alpha):
     """Left: speed of the spheres ahead of the front; right: front arrival time differences."""
-    file, df = dense
+    df = dense.df
     exact = df[df["naive_spacing"].astype(str) == "False"].iloc[0]
     naive = df[df["naive_spacing"].astype(str) == "True"].iloc[0]
-    sweep_dir = ctx.sweep_dir("report-equilibrium-dense")
-    fronts, eps = figures_run.front_events(runio.read_events(sweep_dir / exact["run"]), 1e-16)
+    fronts, _ = run_history.front_events(rundir.read_events(dense.run_dir(exact["run"])), 1e-16)
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.6))
     facts = {}
     ax = axes[0]
     for row, label, color, zero_at in ((exact, "exact spacing", "tab:blue", 1e-30),
                                        (naive, "naive spacing", "tab:red", 3e-30)):
-        t, dx, vv = ahead_of_front(sweep_dir / row["run"], fronts, n)
+        t, dx, vv = ahead_of_front(dense.run_dir(row["run"]), fronts, n)
         facts[label] = (t, dx, vv)
         pos = vv > 0
         ax.semilogy(t[pos] * US, vv[pos], ".-", color=color, ms=3, lw=1, label=label)
@@ -298,7 +292,7 @@ def fig_equilibrium(ctx, dense, n, alpha):
     ax = axes[1]
     facts["delay"] = {}
     for e, color in (("1e-16", "tab:purple"), ("1e-08", "tab:green"), ("0.01", "tab:orange")):
-        b, d = front_delay(sweep_dir / naive["run"], sweep_dir / exact["run"], float(e))
+        b, d = front_delay(dense.run_dir(naive["run"]), dense.run_dir(exact["run"]), float(e))
         facts["delay"][e] = (b, d)
         ax.plot(b, d * 1e9, ".-", color=color, ms=3, lw=1, label=f"ε = {e}")
     ax.axhline(0, color="k", lw=0.8)
@@ -339,13 +333,13 @@ def equilibrium_words(facts):
 # --- noise -----------------------------------------------------------------------------------
 
 def rupture_times(run_dir):
-    ev = runio.read_events(run_dir)
+    ev = rundir.read_events(run_dir)
     r = ev[ev["kind"] == "rupture"]
     return list(zip(r["bridge"].astype(int), r["t_s"].astype(float)))
 
 
 def front_times(run_dir, eps=NOISE_FRONT_EPS):
-    ev = runio.read_events(run_dir)
+    ev = rundir.read_events(run_dir)
     fr = ev[(ev["kind"] == "front") & np.isclose(ev["eps"].astype(float), eps, rtol=1e-9, atol=0.0)]
     return fr.groupby("bridge")["t_s"].min().to_dict()
 
@@ -358,16 +352,16 @@ def decide(noisy, noisy_dir, ref, ref_dir):
     return same and early == 0, same, early
 
 
-def noise_decisions(ctx, sets):
+def noise_decisions(sets):
     """One row per noisy run: noise, seed, n, decided, same, early (all grids in `sets`)."""
     rows = []
-    for (noisy_df, noisy_dir), (ref_df, ref_dir) in sets:
-        refs = {int(r["n"]): r for _, r in ref_df.iterrows()}
-        for _, r in noisy_df.iterrows():
+    for noisy, free in sets:
+        refs = {int(r["n"]): r for _, r in free.df.iterrows()}
+        for _, r in noisy.df.iterrows():
             ref = refs.get(int(r["n"]))
             if ref is None:
                 continue
-            dec, same, early = decide(r, noisy_dir / r["run"], ref, ref_dir / ref["run"])
+            dec, same, early = decide(r, noisy.run_dir(r["run"]), ref, free.run_dir(ref["run"]))
             rows.append({"noise": float(r["noise"]), "seed": int(r["seed"]), "n": int(r["n"]),
                          "decided_by_cut": dec, "same_fragments": same,
                          "ruptures_before_front": early})
@@ -389,21 +383,16 @@ def longest_decided(dec):
 
 
 def noise_sets(ctx):
-    """[(noisy table and dir, reference table and dir)] for the studies and the fine grid."""
-    noisy = ctx.study("noise")[1]
-    free = ctx.study("noise-free")[1]
-    sets = [((noisy, ctx.runs_dir("noise")), (free, ctx.runs_dir("noise-free")))]
-    st_noise = noisy["noise"].unique()
-    amps = " ".join(f"{a:g}" for a in sorted(st_noise))
-    seeds = " ".join(str(s) for s in sorted(noisy["seed"].unique()))
-    ns = FINE_NS_TINY if ctx.tiny else FINE_NS
-    alpha = f"{noisy['alpha_requested'].iloc[0]:g}"
-    fine = ctx.sweep("report-noise-fine", {"noise": amps.split(), "seed": seeds.split(),
-                                           "n": ns.split()}, {"alpha": alpha})[1]
-    fine_ref = ctx.sweep("report-noise-fine-ref", {"n": ns.split()}, {"alpha": alpha})[1]
-    sets.append(((fine, ctx.sweep_dir("report-noise-fine")),
-                 (fine_ref, ctx.sweep_dir("report-noise-fine-ref"))))
-    return sets, alpha
+    """[(noisy Data, noise-free Data)] of the studies and of the finer grid, and alpha."""
+    noisy, free = ctx.study("noise"), ctx.study("noise-free")
+    amps = [f"{a:g}" for a in sorted(noisy.df["noise"].unique())]
+    seeds = [str(s) for s in sorted(noisy.df["seed"].unique())]
+    ns = (FINE_NS_TINY if ctx.tiny else FINE_NS).split()
+    alpha = f"{noisy.df['alpha_requested'].iloc[0]:g}"
+    fine = ctx.sweep("report-noise-fine", {"noise": amps, "seed": seeds, "n": ns},
+                     {"alpha": alpha})
+    fine_ref = ctx.sweep("report-noise-fine-ref", {"n": ns}, {"alpha": alpha})
+    return [(noisy, free), (fine, fine_ref)], alpha
 
 
 def fig_noise(ctx, dec, alpha):
@@ -447,7 +436,7 @@ def noise_table(dec, longest):
                  "When noise, not the cut, decides the outcome")
 
 
-def noise_words(longest, ctx, alpha):
+def noise_words(longest, alpha):
     """The answer in one sentence, generated from longest_decided()."""
     import parameters
     d = parameters.derive(parameters.make(alpha=float(alpha)))
@@ -468,11 +457,11 @@ def noise_words(longest, ctx, alpha):
             "fragments." + tail)
 
 
-def section(ctx, crossdir):
+def build(ctx):
     sec = Section("numerics", "5. Numerics")
     sec.p("**Convergence in the time step** (results/convergence.csv, the fast engine at dt, "
           "dt/2, dt/4).")
-    table, words = convergence(crossdir)
+    table, words = convergence(ctx.crosscheck)
     if table:
         sec.add(table)
     for w in words:
@@ -482,12 +471,11 @@ def section(ctx, crossdir):
 
     sec.p("**Front threshold ε.** The front arrives at bridge i when |F_i/F_i(0) − 1| > ε "
           "(SPEC §7); fig4 in section 1 shows the front velocity for every ε.")
-    _, paper = ctx.study("paper")
-    t, info = eps_table(paper)
+    t, info = eps_table(ctx.study("paper").df)
     sec.add(t)
     sec.p(eps_words(t, info))
 
-    _, crit = ctx.study("criterion")
+    crit = ctx.study("criterion").df
     sec.p("**Front criterion**: the two-sided |F/F0 − 1| > ε (SPEC §7, default) against the "
           "paper's literal |F/F0| − 1 > ε (study criterion).")
     sec.add(Figure(fig_criterion(ctx, crit), "Front velocity against α with the two criteria, "
@@ -495,7 +483,7 @@ def section(ctx, crossdir):
                    "criterion never sees the front at bridge n − 1 (no front velocity)."))
     sec.add(Items(criterion_words(crit)))
 
-    _, eq = ctx.study("equilibrium")
+    eq = ctx.study("equilibrium").df
     sec.p("**Exact initial equilibrium** (SPEC §2): the default spacing is rounded to 24 "
           "significant bits so that every interior sphere feels exactly zero force before the "
           "cut; --naive-spacing places the spheres at (i − 1)(2R + S0) instead.")
@@ -513,13 +501,12 @@ def section(ctx, crossdir):
           "by a uniform random amount in [−A, A], five seeds per amplitude. Rule: "
           + DECIDES_RULE + ".")
     sets, alpha = noise_sets(ctx)
-    dec = noise_decisions(ctx, sets)
+    dec = noise_decisions(sets)
     longest = longest_decided(dec)
     sec.add(noise_table(dec, longest))
-    words = noise_words(longest, ctx, alpha)
+    words = noise_words(longest, alpha)
     sec.p(words)
     ctx.summary.append("Noise (section 5): " + words.split(" Beyond that")[0])
     sec.add(Figure(fig_noise(ctx, dec, alpha), "Fraction of the seeds whose outcome is still "
                    "decided by the cut (rule above) against chain length, per noise amplitude."))
-    ctx.noise_result = longest
     return sec

@@ -1,16 +1,14 @@
 """Section 6 of the report: the restitution coefficient of the paper's A (SPEC.md section 5).
 
-e(v) from contact-laws/hertz.py: the two-body collision with effective mass
-m/2 and the clipped viscoelastic Hertz force, integrated until the force
-returns to zero; A = 2.53e-9 s (the paper's) against the A that gives the
-paper's stated e = 0.3 at 1 m/s.
+e(v) of the viscoelastic Hertz collision (contact-laws/hertz.py) for the
+paper's A = 2.53e-9 s, against the A that gives the paper's e = 0.3 at 1 m/s.
 """
 import matplotlib.pyplot as plt
 import numpy as np
 
 import hertz
 import parameters
-from report_doc import Figure, Section, Table
+from .document import Figure, Section, Table
 
 PAPER_E, PAPER_V = 0.3, 1.0         # the paper: e = 0.3 at 1 m/s for A = 2.53e-9 s
 V_RANGE = (0.01, 20.0)              # m/s
@@ -55,7 +53,7 @@ def fig_restitution(ctx, num):
     return ctx.save(fig, "contact_restitution")
 
 
-def section(ctx):
+def build(ctx):
     sec = Section("contact", "6. Contact: the restitution coefficient of the paper's A")
     num = numbers()
     agree = abs(num["e_paper_A"] - PAPER_E) <= 0.01

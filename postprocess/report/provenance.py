@@ -1,10 +1,7 @@
 """Section 7 of the report: every parameter, the derived values, versions, date, command.
 
-Parameters and units come from contact-laws/parameters.py (ChainParams
-defaults and the help texts), derived values from parameters.derive at the
-defaults (n = 32, alpha = 1.5), the code version from runio.project_version
-(git describe), the YADE version from `yade --version` (or, without YADE,
-from the cross-check runs' summaries).
+Inputs from parameters.ChainParams and options.HELP, derived values from
+parameters.derive at the defaults, versions from git, YADE and the libraries.
 """
 import dataclasses
 import datetime
@@ -14,13 +11,14 @@ import re
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
+import layout
+import options
 import parameters
-import runio
-from report_doc import Code, Section, Table
+import provenance  # model/provenance.py
 
-ROOT = Path(__file__).resolve().parents[1]
+from .document import Code, Section, Table
+
 DERIVED = [("mass", "sphere mass m", "kg"), ("m_eff", "reduced mass m/2", "kg"),
            ("rho", "Hertz constant ρ", "N m^-3/2"), ("damp", "(3/2) A ρ", "N s m^-3/2"),
            ("S_r", "rupture distance S_r (Willett)", "m"),
@@ -47,7 +45,7 @@ def yade_version():
                 return m.group(1)
         except (OSError, subprocess.SubprocessError):
             pass
-    for s in sorted((ROOT / "runs" / "sweeps" / "crosscheck-engines").glob("yade-*/summary.json")):
+    for s in sorted((layout.RUNS / "sweeps" / "crosscheck-engines").glob("yade-*/summary.json")):
         try:
             return json.loads(s.read_text())["versions"]["yade"] + " (from the cross-check runs)"
         except (OSError, ValueError, KeyError):
@@ -80,10 +78,10 @@ def parameter_table():
             value = ", ".join(f"{e:g}" for e in value)
         elif value is None:
             value = "auto"
-        unit, text = parameters.HELP.get(f.name, (None, ""))
-        rows.append([f"`{parameters.FLAGS.get(f.name, f.name)}`", str(value), unit or "flag", text])
+        unit, text = options.HELP.get(f.name, (None, ""))
+        rows.append([f"`{parameters.flag(f.name)}`", str(value), unit or "flag", text])
     return Table(["option", "default", "unit / metavar", "meaning"], rows,
-                 "Every input of a run (contact-laws/parameters.py ChainParams; SPEC §1)")
+                 "Every input of a run (model/parameters.py ChainParams; SPEC §1)")
 
 
 def derived_table():
@@ -94,9 +92,9 @@ def derived_table():
                  f"Derived values at the defaults (n = {p.n}, α = {p.alpha:g}; parameters.derive)")
 
 
-def provenance_table(ctx, command):
+def provenance_table(ctx):
     versions = library_versions()
-    rows = [["project version (git describe)", runio.project_version()],
+    rows = [["project version (git describe)", provenance.project_version()],
             ["YADE", yade_version() or "not installed"],
             ["built (UTC)", datetime.datetime.now(datetime.timezone.utc).isoformat(
                 timespec="seconds")],
@@ -119,9 +117,9 @@ def data_table(ctx):
                  "The rows of every study and sweep the report used")
 
 
-def section(ctx, command):
+def build(ctx):
     sec = Section("provenance", "7. Parameters and provenance")
-    sec.add(parameter_table(), derived_table(), provenance_table(ctx, command), data_table(ctx))
+    sec.add(parameter_table(), derived_table(), provenance_table(ctx), data_table(ctx))
     sec.p("Rebuild this page (runs only what is missing; YADE is needed for section 3):")
-    sec.add(Code(command))
+    sec.add(Code(ctx.rebuild))
     return sec

@@ -1,16 +1,8 @@
 """Section 2 of the report: the capillary law, the rupture distance, re-forming bridges.
 
-* F(S) of every closed-form law (SPEC.md section 4, as YADE's ViscElCapMat
-  implements the comparison laws) against the exact Young-Laplace solution
-  at the paper's parameters, with the relative error of each, and the
-  exact rupture distance against Willett's and Lian's formulas.
-* The fragmentation outcomes (broken fraction, first fragment, front
-  velocity against alpha) under each law and variant, from the studies
-  models, young-laplace, rupture and reform.
-* Which of the paper's conclusions survive a change of law: each conclusion
-  is a threshold test on a traced number (report_claims.Test), evaluated
-  for every variant; the words are generated from the test results by the
-  rule in ROBUSTNESS_RULE.
+F(S) of every law against the exact Young-Laplace bridge, the outcomes under
+each law and variant, and which conclusions survive a change of law (tests on
+traced numbers, words by ROBUSTNESS_RULE). docs/report.md.
 """
 import math
 from dataclasses import dataclass
@@ -20,9 +12,9 @@ import numpy as np
 
 import capillary
 import parameters
-import report_claims as rc
-from report_claims import Q, Test
-from report_doc import Figure, Items, Section, Table
+from . import claims as rc
+from .claims import Q, Test
+from .document import Figure, Items, Section, Table
 
 LAWS = {"bagheri": "Bagheri 2024 (paper's law)", "willett-numeric": "Willett 2000, full fit",
         "willett-analytic": "Willett 2000, analytic", "rabinovich": "Rabinovich 2005"}
@@ -145,8 +137,8 @@ def rupture_table(sr):
 
 def variants(ctx):
     """The variants compared, each with its data file (running the studies if needed)."""
-    files = {s: ctx.study(s) for s in ("models", "young-laplace", "rupture", "reform")}
-    n = int(files["models"][1]["n"].max())
+    data = {s: ctx.study(s) for s in ("models", "young-laplace", "rupture", "reform")}
+    n = int(data["models"].df["n"].max())
     vs = [Variant(k, f"{label}", "models", f"capillary == '{k}'") for k, label in LAWS.items()]
     vs += [Variant("young-laplace", "exact Young–Laplace (exact S_r)", "young-laplace",
                    "capillary == 'young-laplace'"),
@@ -156,7 +148,7 @@ def variants(ctx):
            Variant("reform", f"Bagheri, bridges re-form (n = {n})", "reform",
                    f"reform_bridges == True and n == {n}")]
     for v in vs:
-        v.file = files[v.study][0]
+        v.file = data[v.study].file
     return vs, n
 
 
@@ -358,8 +350,8 @@ def velocity_spread(results, vs):
 
 # --- the section ---------------------------------------------------------------------------------
 
-def section(ctx):
-    """Section 2 and the robustness results (for claims.json)."""
+def build(ctx):
+    """Section 2; the robustness results go to claims.json as "robustness"."""
     sec = Section("models", "2. Capillary model comparison")
     sr = rupture_distances()
     curves = force_curves()
@@ -399,6 +391,7 @@ def section(ctx):
                    "The paper's law with Willett's (default) or Lian's rupture distance, and "
                    "with bridges re-forming when two spheres touch again (off by default)."))
     results = robustness(ctx, vs, n)
+    sec.claims["robustness"] = results
     sec.p("**Which conclusions survive a change of law.** Each conclusion of the paper is "
           f"tested at n = {n} for every law and variant with the same thresholds as in "
           f"section 1 (n-independence cannot be tested at one n). Rule: {ROBUSTNESS_RULE}. "
@@ -410,13 +403,13 @@ def section(ctx):
     spread = velocity_spread(results, vs)
     if spread:
         sec.p(spread)
-    sec.p(reform_words(ctx, vs, n))
-    return sec, results
+    sec.p(reform_words(ctx))
+    return sec
 
 
-def reform_words(ctx, vs, n):
+def reform_words(ctx):
     """What re-forming bridges changes, in numbers from the reform study."""
-    rel, df = ctx.study("reform")
+    df = ctx.study("reform").df
     on = df[df["reform_bridges"].astype(str) == "True"]
     off = df[df["reform_bridges"].astype(str) == "False"]
     j = on.merge(off, on=["n", "alpha_requested"], suffixes=("_on", "_off"))

@@ -1,11 +1,8 @@
 """The report as data (sections of blocks) and its two renderings: HTML and Markdown.
 
-Blocks are small dataclasses (Paragraph, Table, Figure, Items, Code). Text
-uses a tiny inline markup shared by both outputs: **bold**, *italic* and
-`code`; everything else is escaped in HTML. The HTML page is self-contained:
-inline CSS, images as base64 data: URIs, no scripts, no external fonts, so it
-opens offline in any browser. The Markdown file references the PNGs by file
-name (they are written next to it).
+Text uses **bold**, *italic* and `code` in both; everything else is escaped in
+HTML. The page is self-contained (inline CSS, images as data: URIs, no
+scripts); the Markdown refers to the PNGs next to it by file name.
 """
 import base64
 import html
@@ -45,9 +42,12 @@ class Figure:
 
 @dataclass
 class Section:
+    """What every section module's build(ctx) returns: its blocks, and the claims
+    (report.claims.Claim lists by claims.json key) it adds to claims.json."""
     id: str
     title: str
     blocks: list = field(default_factory=list)
+    claims: dict = field(default_factory=dict)
 
     def add(self, *blocks):
         self.blocks.extend(blocks)
@@ -190,7 +190,3 @@ def render_md(title, intro, sections):
         parts += [block_md(b) + "\n" for b in s.blocks]
     return "\n".join(parts)
 
-
-def figures_of(sections):
-    """Every Figure block of the sections."""
-    return [b for s in sections for b in s.blocks if isinstance(b, Figure)]

@@ -1,0 +1,404 @@
+"""The run directory: its schema, how it is written, how it is read back.
+
+A run directory holds
+
+    summary.json       parameters, outcome, provenance (SUMMARY_SCHEMA_VERSION)
+    events.csv         EVENT_COLUMNS, one row per event, in time order
+    final.csv          FINAL_COLUMNS, one row per sphere at the end
+    snapshots.csv.gz   SNAPSHOT_COLUMNS, every sphere every --snapshot-every steps
+    vtk/               optional, ParaView files
+
+It is written into a hidden temporary directory next to its final place and
+renamed into place only when complete (files fsync'ed first), so a directory
+with the final name is always whole. summary.json lists the SHA-256 of the
+other files; `check_complete` verifies them, so truncation or corruption is
+detected. Sphere and bridge indices are 1-based as in the paper: bridge i
+joins spheres i and i+1.
+"""
+import errno
+import gzip
+import hashlib
+import io
+import json
+import os
+import re
+import shutil
+import socket
+import tempfile
+import uuid
+from pathlib import Path
+
+import numpy as np
+
+import layout
+import provenance
+
+SUMMARY_SCHEMA_VERSION = 2   # 2: summary_sha256 covers summary.json itself
+EVENT_COLUMNS = ("step", "t_s", "kind", "bridge", "eps", "x_left_m", "x_right_m")
+EVENT_KINDS = ("cut", "rupture", "front", "contact_start", "contact_end", "reform")
+FINAL_COLUMNS = ("sphere", "x_m", "v_m_s", "fragment")
+SNAPSHOT_COLUMNS = ("step", "t_s", "sphere", "x_m", "v_m_s")
+DATA_FILES = ("events.csv", "final.csv", "snapshots.csv.gz")
+# what a run directory may hold: a directory holding anything else is never replaced
+RUN_ENTRIES = frozenset(DATA_FILES + ("summary.json", "final.png", "vtk"))
+def params_hash(params_dict, engine):
+    """Stable 12-hex-digit hash of all inputs of a run and of the code that computes it."""
+    text = json.dumps({"engine": engine, "params": params_dict, "code": provenance.code_hash()},
+                      sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def run_name(params_dict, engine):
+    """Directory name of a run: readable parameters plus the hash of all of them."""
+    return (f"{engine}-n{params_dict['n']}-a{params_dict['alpha']:.6g}-"
+            f"{params_hash(params_dict, engine)}")
+
+
+def temp_name(final_name, kind="tmp"):
+    """Hidden sibling name for a directory being written: host and pid in it, so a
+    sweep can tell a crashed writer's leftovers from a live one's."""
+    return f".{final_name}.{kind}-{socket.gethostname()}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+
+
+def parse_temp_name(name):
+    """(kind, host, pid) of a temp_name(), or None for any other name."""
+    m = re.fullmatch(r"\.(.+)\.(tmp|old)-(.+)-(\d+)-[0-9a-f]{8}", name)
+    return (m.group(2), m.group(3), int(m.group(4))) if m else None
+
+
+def pid_alive(pid):
+    """Is process `pid` running here? A zombie (killed, not yet reaped) is not."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return True
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def clean_leftovers(directory):
+    """Remove the temporary directories (temp_name) in `directory` whose writer, a
+    process on this host, has died; returns how many."""
+    removed = 0
+    host = socket.gethostname()
+    try:
+        entries = list(Path(directory).iterdir())
+    except OSError:
+        return 0
+    for entry in entries:
+        parsed = parse_temp_name(entry.name)
+        if parsed and parsed[1] == host and not pid_alive(parsed[2]):
+            shutil.rmtree(entry, ignore_errors=True)
+            removed += 1
+    return removed
+
+
+def is_run_directory(path):
+    """True if `path` is a directory holding a run (summary.json) and nothing else
+    than a run directory holds: the only kind of directory a run may replace."""
+    path = Path(path)
+    try:
+        names = {e.name for e in path.iterdir()}
+    except OSError:
+        return False
+    return "summary.json" in names and names <= RUN_ENTRIES
+
+
+def target_problem(path):
+    """Why a run may not be written to `path` (a string), or None if it may.
+
+    A run may create a new directory, fill an empty one, or replace a run
+    directory; never the working directory, this project's tree, a parent
+    of either, the filesystem root, a non-directory, or a directory with
+    other content.
+    """
+    try:
+        target = Path(os.path.abspath(path))
+        cwd = Path.cwd().resolve()
+    except OSError as exc:
+        return f"cannot resolve {path}: {exc.strerror or exc}"
+    real = target.resolve()
+    if real == Path("/"):
+        return f"{path} is the filesystem root: a run directory is never that"
+    for place in (cwd, layout.ROOT, Path.home().resolve()):
+        if real == place or real in place.parents:
+            return (f"{path} is {'' if real == place else 'a parent of '}{place}: "
+                    "a run directory is never that")
+    if real.exists() or target.is_symlink():
+        if not real.is_dir():
+            return f"{path} exists and is not a directory"
+        if target.is_symlink():
+            return f"{path} is a symbolic link"
+        try:
+            empty = not any(real.iterdir())
+        except OSError as exc:
+            return f"cannot read {path}: {exc.strerror or exc}"
+        if not empty and not is_run_directory(real):
+            return f"{path} holds files that are not a run's (only a run directory is replaced)"
+    return creatable_problem(real.parent)
+
+
+def creatable_problem(directory):
+    """Why `directory` could not be created or written into (None if it can): probed
+    by making and removing a temporary directory in its nearest existing ancestor."""
+    place = Path(os.path.abspath(directory))
+    while not place.exists():
+        place = place.parent
+    if not place.is_dir():
+        return f"{place} is not a directory"
+    try:
+        probe = tempfile.mkdtemp(prefix=".write-probe-", dir=place)
+        os.rmdir(probe)
+    except OSError as exc:
+        return f"cannot write in {place}: {exc.strerror or exc}"
+    return None
+
+
+def summary_digest(summary):
+    """SHA-256 of a summary dict without its own summary_sha256 field (canonical JSON)."""
+    body = {k: v for k, v in summary.items() if k != "summary_sha256"}
+    return hashlib.sha256(json.dumps(body, sort_keys=True, allow_nan=False).encode()).hexdigest()
+
+
+def _fmt(x):
+    return "" if x is None else repr(float(x))
+
+
+def _fsync_dir(path):
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def atomic_write(path, write):
+    """Create `path` atomically: write(tmp) fills a temporary sibling (same suffix, so
+    writers that go by it still work), which is fsync'ed and renamed onto `path`."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}{path.suffix}")
+    try:
+        write(tmp)
+        with open(tmp, "rb+") as f:
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    _fsync_dir(path.parent)
+    return path
+
+
+def atomic_write_text(path, text):
+    """Write a text file atomically (atomic_write)."""
+    return atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+
+
+def _sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+class RunWriter:
+    """Writes one run directory atomically; use as a context manager.
+
+    Events and snapshots stream to disk as they happen (memory stays O(n)).
+    `commit(summary, x, v, fragment)` writes final.csv and summary.json and
+    renames the directory into place; leaving the block without commit (an
+    error, Ctrl-C) removes the temporary directory. Creating a writer removes
+    the temporary directories of dead writers next to it.
+    """
+
+    def __init__(self, out_dir):
+        self.out = Path(out_dir).resolve()
+        self.committed = False
+        self._events = self._snap = self._snap_raw = None
+        self.out.parent.mkdir(parents=True, exist_ok=True)
+        clean_leftovers(self.out.parent)
+        self.tmp = self.out.parent / temp_name(self.out.name)
+        self.tmp.mkdir()
+        try:
+            self._open()
+        except BaseException:
+            self.abort()
+            raise
+
+    def _open(self):
+        self._events = open(self.tmp / "events.csv", "w")
+        self._events.write(",".join(EVENT_COLUMNS) + "\n")
+        raw = open(self.tmp / "snapshots.csv.gz", "wb")
+        # mtime=0 and no file name in the gzip header: same inputs, same bytes; level 1
+        # compresses 4x faster than 6 for a 30 % larger file (writing cost as much as computing)
+        self._snap_raw = raw
+        self._snap = io.TextIOWrapper(gzip.GzipFile(filename="", mode="wb", fileobj=raw,
+                                                    compresslevel=1, mtime=0))
+        self._snap.write(",".join(SNAPSHOT_COLUMNS) + "\n")
+
+    @property
+    def vtk_dir(self):
+        d = self.tmp / "vtk"
+        d.mkdir(exist_ok=True)
+        return d
+
+    def event(self, step, t, kind, bridge, eps, x_left, x_right):
+        self._events.write(f"{step},{_fmt(t)},{kind},{bridge},{_fmt(eps)},"
+                           f"{_fmt(x_left)},{_fmt(x_right)}\n")
+
+    def snapshot(self, step, t, x, v):
+        head = f"{step},{_fmt(t)},"
+        self._snap.write("".join(f"{head}{i},{a!r},{b!r}\n" for i, (a, b)
+                                 in enumerate(zip(np.asarray(x, float).tolist(),
+                                                  np.asarray(v, float).tolist()), start=1)))
+
+    def _close_streams(self):
+        for f in (self._events, self._snap, self._snap_raw):
+            if f is not None and not f.closed:
+                f.close()
+
+    def commit(self, summary, x, v, fragment):
+        """Write final.csv and summary.json, fsync everything, rename into place."""
+        self._close_streams()
+        with open(self.tmp / "final.csv", "w") as f:
+            f.write(",".join(FINAL_COLUMNS) + "\n")
+            for i, (a, b, c) in enumerate(zip(x, v, fragment), start=1):
+                f.write(f"{i},{_fmt(a)},{_fmt(b)},{int(c)}\n")
+        for name in DATA_FILES:
+            with open(self.tmp / name, "rb+") as f:
+                os.fsync(f.fileno())
+        summary = dict(summary, files={name: _sha256(self.tmp / name) for name in DATA_FILES})
+        summary["summary_sha256"] = summary_digest(summary)
+        with open(self.tmp / "summary.json", "w") as f:
+            f.write(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+        _fsync_dir(self.tmp)
+        self._move_into_place()
+        self.committed = True
+        return self.out
+
+    def _move_into_place(self, tries=5):
+        """Rename the temporary directory onto `out`. An empty directory or a run
+        directory there is moved aside first and removed after; anything else is
+        left alone (OSError). A concurrent writer's run that lands in between is
+        moved aside the same way: the last writer wins, each directory whole."""
+        for _ in range(tries):
+            old = None
+            if self.out.exists() or self.out.is_symlink():
+                if self.out.is_symlink() or not self.out.is_dir() or not (
+                        is_run_directory(self.out) or not any(self.out.iterdir())):
+                    raise FileExistsError(errno.EEXIST, "exists and is not a run directory",
+                                          str(self.out))
+                old = self.out.parent / temp_name(self.out.name, "old")
+                try:
+                    os.rename(self.out, old)
+                except FileNotFoundError:  # another writer moved it first
+                    old = None
+            try:
+                os.rename(self.tmp, self.out)
+            except OSError as exc:
+                if exc.errno not in (errno.EEXIST, errno.ENOTEMPTY):  # someone was faster
+                    raise
+                continue
+            finally:
+                if old is not None:
+                    shutil.rmtree(old, ignore_errors=True)
+            _fsync_dir(self.out.parent)
+            return
+        raise FileExistsError(errno.EEXIST, "another writer keeps replacing it", str(self.out))
+
+    def abort(self):
+        """Close everything and remove the temporary directory; never raises."""
+        try:
+            self._close_streams()
+        except Exception:  # e.g. a full disk while flushing: the directory goes anyway
+            pass
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if not self.committed:
+            self.abort()
+        return False
+
+
+# --- reading ------------------------------------------------------------------------------
+
+class IncompleteRun(Exception):
+    """A directory that is not a complete, intact run directory."""
+
+
+def read_summary(run_dir):
+    """summary.json of a run directory as a dict (IncompleteRun if missing or unreadable)."""
+    path = Path(run_dir) / "summary.json"
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError) as exc:  # ValueError: not JSON, or not UTF-8
+        raise IncompleteRun(f"{run_dir}: no readable summary.json ({exc})") from None
+
+
+def check_complete(run_dir, verify=True):
+    """Return the summary of a complete run directory, else raise IncompleteRun.
+
+    Complete means: summary.json parses, has this schema version and its own
+    SHA-256 (summary_sha256) matches, and (verify=True) every data file
+    exists with the recorded SHA-256.
+    """
+    summary = read_summary(run_dir)
+    if not isinstance(summary, dict):
+        raise IncompleteRun(f"{run_dir}: summary.json is not an object")
+    if summary.get("schema_version") != SUMMARY_SCHEMA_VERSION:
+        raise IncompleteRun(f"{run_dir}: summary.json has schema "
+                            f"{summary.get('schema_version')!r}, not {SUMMARY_SCHEMA_VERSION}")
+    if summary.get("summary_sha256") != summary_digest(summary):
+        raise IncompleteRun(f"{run_dir}: summary.json was modified after the run (its "
+                            "summary_sha256 does not match)")
+    if verify:
+        check_files(run_dir, summary)
+    elif not isinstance(summary.get("files"), dict):
+        raise IncompleteRun(f"{run_dir}: summary.json does not list the data files")
+    return summary
+
+
+def check_files(run_dir, summary):
+    """IncompleteRun unless every data file exists with the SHA-256 `summary` records."""
+    files = summary.get("files")
+    if not isinstance(files, dict) or set(files) != set(DATA_FILES):
+        raise IncompleteRun(f"{run_dir}: summary.json does not list the data files")
+    for name, digest in files.items():
+        path = Path(run_dir) / name
+        if not path.is_file() or _sha256(path) != digest:
+            raise IncompleteRun(f"{run_dir}: {name} is missing or corrupted")
+
+
+def is_complete(run_dir, verify=True):
+    try:
+        check_complete(run_dir, verify)
+        return True
+    except IncompleteRun:
+        return False
+
+
+def read_events(run_dir):
+    """events.csv as a pandas DataFrame."""
+    import pandas as pd
+    return pd.read_csv(Path(run_dir) / "events.csv", dtype={"kind": str}, float_precision="round_trip")
+
+
+def read_final(run_dir):
+    import pandas as pd
+    return pd.read_csv(Path(run_dir) / "final.csv", float_precision="round_trip")
+
+
+def read_snapshots(run_dir):
+    import pandas as pd
+    return pd.read_csv(Path(run_dir) / "snapshots.csv.gz", float_precision="round_trip")
