@@ -5,7 +5,8 @@ YADE    := yade
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT_PKGS := yade python3-numpy python3-scipy python3-pandas python3-matplotlib \
             python3-pytest python3-numba python3-hypothesis python3-tqdm \
-            python3-distributed python3-dask chromium ffmpeg
+            python3-distributed python3-dask chromium ffmpeg \
+            xvfb xauth imagemagick libgl1-mesa-dri
 
 # one chain:  make chain ENGINE=yade|fast N=32 ALPHA=1.5 OUT=runs/x ARGS="--theta-deg 20"
 ENGINE ?= fast
@@ -30,7 +31,7 @@ SWEEP_ARGS = $(if $(SWEEP),"$(SWEEP)") --engine $(ENGINE) --alphas "$(ALPHAS)" -
              $(if $(DASK_SCHEDULER),--scheduler $(DASK_SCHEDULER)) $(if $(JOBS),--jobs $(JOBS)) $(ARGS)
 
 .PHONY: help deps test run chain sweep aggregate batch-table paper figures crosscheck report \
-        report-check bench clean
+        report-check bench clean gui-check theory
 
 help:  ## this list
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
@@ -85,6 +86,9 @@ report: deps  ## comparison report: report/index.html (self-contained) + report/
 
 report-check:  ## load report/index.html in headless Chromium: no console errors, not blank
 	$(PY) postprocess/check_report.py --page report/index.html
+
+gui-check: deps  ## the GUI headless under Xvfb: screenshots checked from pixels, data = batch bytes (~10 s)
+	$(PY) -m pytest -q -p no:cacheprovider tests/test_gui.py
 
 bench: deps  ## benchmarks (about 4 min; ARGS=--quick about 1.5 min): bench/results.md, results.json
 	$(PY) bench/bench.py $(ARGS)

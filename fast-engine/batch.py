@@ -41,12 +41,15 @@ def pack(specs):
             d.contact_force, d.mass, d.rho)
         fpar[c, kernel.F_DAMP], fpar[c, kernel.F_T_MAX] = d.damp, p.t_max
         fpar[c, kernel.F_OVERLAP] = parameters.OVERLAP_LIMIT * p.radius
+        fpar[c, kernel.F_GAP], fpar[c, kernel.F_SPACING] = d.S0, d.spacing
+        relative = p.positions == "displacements"
         ipar[c] = [d.law, p.front_criterion == "two-sided", p.reform_bridges,
-                   spec.output.snapshot_every]
+                   spec.output.snapshot_every, relative]
         coeffs[c] = d.coeffs
         w = d.table.shape[1]
         tables[c, :, :w] = d.table
-        x[s_off[c]:s_off[c + 1]] = parameters.initial_positions(p, d)
+        x[s_off[c]:s_off[c + 1]] = (parameters.initial_displacements(p) if relative
+                                    else parameters.initial_positions(p, d))
         intact[b_off[c]] = False  # the cut
     eps = np.asarray(specs[0].params.front_eps, dtype=float)
     nc, nb = len(specs), b_off[-1]
@@ -128,6 +131,8 @@ def _finish(spec, writer, chains, state, c, busy, draw):
     n, s0, b0 = p.n, chains.s_off[c], chains.b_off[c]
     status, k = state.status[c], state.step[c]
     x = state.x[s0:s0 + n].copy()
+    if p.positions == "displacements":
+        x = np.arange(n) * d.spacing + x
     if status in (kernel.NONFINITE, kernel.OVERLAP):
         writer.abort()
         overlap = -np.min(x[1:] - x[:-1] - 2.0 * p.radius) if status == kernel.OVERLAP else None

@@ -67,11 +67,11 @@ RUNNING, COLLAPSED, TIME_LIMIT, NONFINITE, OVERLAP = range(5)
 # event kinds, in the order of rundir.EVENT_KINDS
 CUT, RUPTURE, FRONT, CONTACT_START, CONTACT_END, REFORM = range(6)
 # per-chain float parameters (columns of `fpar`)
-F_DT, F_TWO_R, F_S_R, F_CONTACT, F_MASS, F_RHO, F_DAMP, F_T_MAX, F_OVERLAP = range(9)
-N_FPAR = 9
+F_DT, F_TWO_R, F_S_R, F_CONTACT, F_MASS, F_RHO, F_DAMP, F_T_MAX, F_OVERLAP, F_GAP, F_SPACING = range(11)
+N_FPAR = 11
 # per-chain int parameters (columns of `ipar`)
-I_LAW, I_TWO_SIDED, I_REFORM, I_SNAP_EVERY = range(4)
-N_IPAR = 4
+I_LAW, I_TWO_SIDED, I_REFORM, I_SNAP_EVERY, I_DISPLACEMENTS = range(5)
+N_IPAR = 5
 
 
 @numba.njit(**OPTS)
@@ -87,14 +87,28 @@ def _event(ev_i, ev_f, count, chain, step, kind, bridge, eps_index, t, xl, xr):
     return count + 1
 
 
+@numba.njit(inline="always", **OPTS)
+def _position(x, s0, j, spacing, displacements):
+    """Position (m) of sphere j of the chain at s0: x itself, or j d + u with displacements."""
+    return j * spacing + x[s0 + j] if displacements else x[s0 + j]
+
+
+@numba.njit(inline="always", **OPTS)
+def _ends(x, s0, i, spacing, displacements):
+    """Positions (m) of the two spheres of bridge i."""
+    return (_position(x, s0, i, spacing, displacements),
+            _position(x, s0, i + 1, spacing, displacements))
+
+
 @numba.njit(**OPTS)
-def _snapshot(snap_i, snap_f, snap_x, snap_v, n_snap, n_rows, c, k, t, x, v, s0, n):
+def _snapshot(snap_i, snap_f, snap_x, snap_v, n_snap, n_rows, c, k, t, x, v, s0, n, spacing,
+              displacements):
     snap_i[n_snap, 0] = c
     snap_i[n_snap, 1] = k
     snap_i[n_snap, 2] = n_rows
     snap_f[n_snap] = t
     for j in range(n):
-        snap_x[n_rows + j] = x[s0 + j]
+        snap_x[n_rows + j] = _position(x, s0, j, spacing, displacements)
         snap_v[n_rows + j] = v[s0 + j]
     return n_snap + 1, n_rows + n
 
@@ -149,6 +163,10 @@ def advance(chains, state, buffers, max_steps):
         law = ipar[c, I_LAW]
         two_sided = ipar[c, I_TWO_SIDED] != 0
         snap_every = ipar[c, I_SNAP_EVERY]
+        # --positions displacements: x holds u = x - j d, and S = (u[i+1] - u[i]) + S0
+        displacements = ipar[c, I_DISPLACEMENTS] != 0
+        gap = fpar[c, F_GAP]
+        spacing = fpar[c, F_SPACING]
         unreached = 0  # bridges not reached at the last eps
         for i in range(nb):
             if not reached[last, b0 + i]:
@@ -160,9 +178,14 @@ def advance(chains, state, buffers, max_steps):
             k = step[c]
             t = k * dt
             bad = False
-            for i in range(nb):
-                S[i] = x[s0 + i + 1] - x[s0 + i] - two_r
-                bad |= not (np.isfinite(S[i]) and -S[i] <= overlap_limit)
+            if displacements:
+                for i in range(nb):
+                    S[i] = (x[s0 + i + 1] - x[s0 + i]) + gap
+                    bad |= not (np.isfinite(S[i]) and -S[i] <= overlap_limit)
+            else:
+                for i in range(nb):
+                    S[i] = x[s0 + i + 1] - x[s0 + i] - two_r
+                    bad |= not (np.isfinite(S[i]) and -S[i] <= overlap_limit)
             if bad:  # the last offending bridge decides the status
                 for i in range(nb):
                     if not np.isfinite(S[i]):
@@ -174,7 +197,7 @@ def advance(chains, state, buffers, max_steps):
                 for i in range(nb):
                     if not intact[b0 + i]:
                         n_ev = _event(ev_i, ev_f, n_ev, c, k, CUT, i, -1, 0.0,
-                                      x[s0 + i], x[s0 + i + 1])
+                                      *_ends(x, s0, i, spacing, displacements))
                     s_prev[b0 + i] = S[i]
             front_active = unreached > 0
             n_reform = 0
@@ -195,7 +218,7 @@ def advance(chains, state, buffers, max_steps):
                         rupture_t[bi] = 0.0
                     intact[bi] = False
                     n_ev = _event(ev_i, ev_f, n_ev, c, k, RUPTURE, i, -1, rupture_t[bi],
-                                  x[s0 + i], x[s0 + i + 1])
+                                  *_ends(x, s0, i, spacing, displacements))
                 elif reform and not intact[bi] and s_i <= 0:
                     intact[bi] = True
                     n_reformed[c] += 1
@@ -224,13 +247,14 @@ def advance(chains, state, buffers, max_steps):
                 force[i] = fcap
             for r in range(n_reform):  # after every rupture of the step
                 i = reformed[r]
-                n_ev = _event(ev_i, ev_f, n_ev, c, k, REFORM, i, -1, t, x[s0 + i], x[s0 + i + 1])
+                n_ev = _event(ev_i, ev_f, n_ev, c, k, REFORM, i, -1, t,
+                              *_ends(x, s0, i, spacing, displacements))
             if front_hit:  # events by eps, then bridge
                 for e in range(n_eps):
                     for i in range(nb):
                         if reached[e, b0 + i] and front_t[e, b0 + i] == t:
                             n_ev = _event(ev_i, ev_f, n_ev, c, k, FRONT, i, e, t,
-                                          x[s0 + i], x[s0 + i + 1])
+                                          *_ends(x, s0, i, spacing, displacements))
             if contact_change:
                 for i in range(nb):
                     bi = b0 + i
@@ -239,15 +263,15 @@ def advance(chains, state, buffers, max_steps):
                         contact[bi] = touching
                         n_ev = _event(ev_i, ev_f, n_ev, c, k,
                                       CONTACT_START if touching else CONTACT_END, i, -1, t,
-                                      x[s0 + i], x[s0 + i + 1])
+                                      *_ends(x, s0, i, spacing, displacements))
             if k % snap_every == 0:
                 n_snap, n_rows = _snapshot(snap_i, snap_f, snap_x, snap_v, n_snap, n_rows, c, k,
-                                           t, x, v, s0, n)
+                                           t, x, v, s0, n, spacing, displacements)
             if finished or t >= t_max:
                 status[c] = COLLAPSED if finished else TIME_LIMIT
                 if k % snap_every != 0:
                     n_snap, n_rows = _snapshot(snap_i, snap_f, snap_x, snap_v, n_snap, n_rows, c,
-                                               k, t, x, v, s0, n)
+                                               k, t, x, v, s0, n, spacing, displacements)
                 break
             for j in range(1, n - 1):
                 f = force[j] - force[j - 1]

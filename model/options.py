@@ -46,6 +46,9 @@ HELP = {
     "naive_spacing": (None, "place the spheres at (i-1)(2R + S0) without rounding the spacing: "
                       "rounding errors of ~1e-21 m then break the exact equilibrium "
                       "(SPEC.md section 2; for demonstrations)"),
+    "positions": ("MODE", "absolute: integrate the sphere positions x_i, as YADE and the paper "
+                  "do (motion below half an ulp of x is lost); displacements: integrate "
+                  "u_i = x_i - (i-1) d, which keeps it (fast engine only)"),
     "allow_extrapolation": (None, "run the Bagheri law outside its fit domain "
                             "(1e-6 <= V/R^3 <= 0.1, theta <= 50 deg) with a warning"),
     "out": ("DIR", "run directory (default runs/<engine>-n<N>-a<ALPHA>-<hash>), written "
@@ -53,6 +56,9 @@ HELP = {
     "snapshot_every": ("STEPS", "write all sphere positions every STEPS steps (>= 1)"),
     "vtk_every": ("STEPS", "write VTK files for ParaView every STEPS steps (0 = never)"),
     "picture": (None, "also draw the final configuration as final.png in the run directory"),
+    "gui_speed": ("US_PER_S", "slow motion in YADE's GUI: simulated microseconds per "
+                  "wall-clock second (0: no slow motion; the default makes the default "
+                  "chain's 3.07 us last ~25 s); ignored with -n and by the fast engine"),
     "max_work": ("SPHERE_STEPS", "refuse a run that could take more than this many sphere-steps "
                  "(n x t_max/dt) before it starts"),
 }

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import fragments
+import front_linear
 import layout
 import rundir
 
@@ -55,10 +56,36 @@ def front_velocities(front_t_last, length, eps):
     return out
 
 
+def front_slopes(front_t, spacing, eps):
+    """The front's local velocity per eps: the least-squares slope (m/s) of the front
+    position (bridge k's centre, (k + 1/2) d from sphere 1) against its arrival time
+    over the second half of the chain, and its standard error; None with < 3 points."""
+    nb = front_t.shape[1]
+    k = np.arange(nb // 2, nb)
+    x = (k + 0.5) * spacing
+    slopes, errors = {}, {}
+    for e, times in zip(eps, front_t[:, nb // 2:]):
+        ok = np.isfinite(times)
+        v = err = None
+        if np.count_nonzero(ok) >= 3 and np.ptp(times[ok]) > 0:
+            t, xs = times[ok], x[ok]
+            tc = t - t.mean()
+            v = float(np.dot(tc, xs - xs.mean()) / np.dot(tc, tc))
+            resid = xs - xs.mean() - v * tc
+            dof = max(len(t) - 2, 1)
+            err = float(math.sqrt(np.dot(resid, resid) / dof / np.dot(tc, tc)))
+        slopes[f"{e:g}"], errors[f"{e:g}"] = v, err
+    return slopes, errors
+
+
 def build_summary(params, derived, engine, result, versions, params_hash, notes=(), extra=None):
     """The summary.json dict of a run; `notes` are added to its notes, `extra` to its fields."""
     eps = list(params.front_eps)
     by_eps = front_velocities(result.front_t[:, -1], derived.length, eps)
+    slopes, slope_errors = front_slopes(result.front_t, derived.spacing, eps)
+    linear = front_linear.chain_linear_theory(derived.S0, derived.spacing, derived.mass,
+                                              params.capillary, params.volume, params.radius,
+                                              derived.theta, params.gamma, derived.table)
     order = np.argsort(result.rupture_t, kind="stable")
     ruptures = [[int(k) + 1, float(result.rupture_t[k])] for k in order
                 if math.isfinite(result.rupture_t[k])]
@@ -111,6 +138,9 @@ def build_summary(params, derived, engine, result, versions, params_hash, notes=
         "front_velocity_by_eps": by_eps,
         "front_time_by_eps": {f"{e:g}": _finite_or_none(t)
                               for e, t in zip(eps, result.front_t[:, -1])},
+        "front_velocity_slope": slopes,
+        "front_velocity_slope_error": slope_errors,
+        "front_velocity_linear": linear.v_star,
         "ruptures": ruptures,
         "n_reformed": int(result.n_reformed),
         "capillary": params.capillary,
@@ -153,6 +183,15 @@ def finalize(writer, params, derived, engine, result, versions, draw=None, notes
     return summary
 
 
+def _slope_text(s):
+    """'; local slope ... ' for the largest eps that has one (the least threshold-bound)."""
+    for e in sorted(s["front_velocity_slope"], key=float, reverse=True):
+        v = s["front_velocity_slope"][e]
+        if v is not None:
+            return f"; local slope {v:.5g} ± {s['front_velocity_slope_error'][e]:.2g} m/s (eps = {e})"
+    return ""
+
+
 def describe(s, out_dir=None):
     """A short human summary of a run (several lines)."""
     v = s["front_velocity"]
@@ -165,7 +204,8 @@ def describe(s, out_dir=None):
         f"broken fraction: {s['broken_fraction']:.4g} ({s['n_broken']} of {s['n'] - 1} bridges);"
         f" first fragment: {s['first_fragment_length']} spheres",
         "front velocity: " + (f"{v:.5g} m/s" if v is not None else "not reached")
-        + f" (eps = {s['front_eps_default']:g}, {s['front_criterion']})",
+        + f" (eps = {s['front_eps_default']:g}, {s['front_criterion']}); linear theory "
+        f"v* = {s['front_velocity_linear']:.5g} m/s" + _slope_text(s),
         f"wall time: {s['wall_time_s']:.3g} s",
     ]
     lines += [f"note: {n}" for n in s["notes"]]

@@ -24,6 +24,7 @@ from errors import ExtrapolationWarning, ParameterError
 CAPILLARY_LAWS = tuple(capillary.LAW_CODES)
 RUPTURE_MODELS = ("willett", "lian", "young-laplace")
 FRONT_CRITERIA = ("two-sided", "paper-literal")
+POSITIONS = ("absolute", "displacements")
 DEFAULT_FRONT_EPS = (1e-16, 1e-12, 1e-8, 1e-4, 1e-2)
 
 # Bits kept in the initial sphere spacing d: with 24 significant bits every
@@ -62,6 +63,7 @@ class ChainParams:
     noise: float = 0.0
     naive_spacing: bool = False
     allow_extrapolation: bool = False
+    positions: str = "absolute"
 
     def to_dict(self):
         d = dataclasses.asdict(self)
@@ -77,6 +79,7 @@ class OutputOptions:
     vtk_every: int = 0
     picture: bool = False
     max_work: float = MAX_WORK
+    gui_speed: float = 0.12
 
 
 @dataclass(frozen=True)
@@ -125,6 +128,7 @@ _VALID = {
     "rupture": ", ".join(RUPTURE_MODELS),
     "front_eps": "numbers in (0, 1)",
     "front_criterion": ", ".join(FRONT_CRITERIA),
+    "positions": ", ".join(POSITIONS),
     "dt": "finite, > 0 s",
     "t_max": "finite, > 0 s",
     "seed": "integer, 0 <= seed < 2^63",
@@ -132,6 +136,7 @@ _VALID = {
     "snapshot_every": f"integer, 1 <= STEPS <= {INT_MAX}",
     "vtk_every": f"integer, 0 <= STEPS <= {INT_MAX}",
     "max_work": "finite, > 0 sphere-steps",
+    "gui_speed": "finite, >= 0 us of simulated time per second",
     "out": "a new or empty directory, or a run directory to replace",
 }
 
@@ -187,7 +192,7 @@ def _convert(name, value):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         return _number(name, value, int)
-    if name in ("capillary", "rupture", "front_criterion", "out"):
+    if name in ("capillary", "rupture", "front_criterion", "positions", "out"):
         return None if value is None else str(value)
     if name == "dt" and (value is None or str(value).strip().lower() in ("", "auto")):
         return None
@@ -209,6 +214,9 @@ def validate(p):
     _require(p.rupture in RUPTURE_MODELS, "rupture", f"unknown model {p.rupture!r}")
     _require(p.front_criterion in FRONT_CRITERIA, "front_criterion",
              f"unknown criterion {p.front_criterion!r}")
+    _require(p.positions in POSITIONS, "positions", f"unknown {p.positions!r}")
+    _require(not (p.naive_spacing and p.positions == "displacements"), "positions",
+             "displacements from exact lattice sites have no naive spacing")
     for v in p.front_eps:
         _require(math.isfinite(v) and 0 < v < 1, "front_eps", f"got {v!r}")
     if p.dt is not None:
@@ -237,6 +245,7 @@ def validate_output(o):
     _require(1 <= o.snapshot_every <= INT_MAX, "snapshot_every", f"got {o.snapshot_every}")
     _require(0 <= o.vtk_every <= INT_MAX, "vtk_every", f"got {o.vtk_every}")
     _positive("max_work", o.max_work)
+    _positive("gui_speed", o.gui_speed, allow_zero=True)
     if o.out is not None:
         check_writable(o.out)
 
@@ -440,11 +449,16 @@ def initial_positions(p, d):
     The noise is uniform in [-noise, noise] on interior spheres, drawn from
     numpy's default_rng(seed), so a seed reproduces the run.
     """
-    x = np.arange(p.n, dtype=float) * d.spacing
+    return np.arange(p.n, dtype=float) * d.spacing + initial_displacements(p)
+
+
+def initial_displacements(p):
+    """Initial displacements (m) from the lattice sites (i-1) d: the --noise, else 0."""
+    u = np.zeros(p.n)
     if p.noise > 0:
         rng = np.random.default_rng(p.seed)
-        x[1:-1] += rng.uniform(-p.noise, p.noise, p.n - 2)
-    return x
+        u[1:-1] = rng.uniform(-p.noise, p.noise, p.n - 2)
+    return u
 
 
 def make(**kw):

@@ -22,6 +22,7 @@ import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 import yade.config  # noqa: E402
 
 import command  # noqa: E402
+import gui  # noqa: E402
 import outcome  # noqa: E402
 import parameters  # noqa: E402
 import provenance  # noqa: E402
@@ -47,11 +48,13 @@ def start(params, derived, output, out, _prepared=None):
     finish = scene.finisher(writer, out, lambda engine: outcome.finalize(
         writer, params, derived, ENGINE, engine.result(), versions, draw), outcome.describe)
     engine = BridgeEngine(params, derived, writer, snapshot_every=output.snapshot_every)
-    return scene.run(engine, writer, finish)
+    return scene.run(engine, writer, finish, watch=lambda monitor, done: gui.watch(
+        monitor, params, derived, out, done, output.gui_speed))
 
 
 def main(argv):
-    return command.main(argv, PROG, DESCRIPTION, ENGINE, start)
+    return command.main(argv, PROG, DESCRIPTION, ENGINE, start,
+                        prepare=scene.require_absolute_positions)
 
 
 if __name__ == "__main__":

@@ -87,6 +87,7 @@ def parse(argv, environ=os.environ):
     if params.capillary not in YADE_LAWS:
         raise ParameterError("--capillary", f"{params.capillary} is not available in YADE's "
                              "ViscElCapMat", ", ".join(YADE_LAWS))
+    scene.require_absolute_positions(params)
     if params.rupture != "willett":
         raise ParameterError("--rupture", f"{params.rupture}: YADE's ViscElCapPhys.sCrit is "
                              "always Willett 2000 eq. 15", "willett")

@@ -16,10 +16,17 @@ from yade import utils
 from yade.wrapper import ForceResetter, NewtonIntegrator, PyRunner, VTKRecorder
 
 import command
-from errors import NumericalError
+from errors import NumericalError, ParameterError
 
 O = yade.Omega()
 MONITOR_SLOT = "_chain_monitor"  # the builtins name PyRunner evaluates
+
+
+def require_absolute_positions(params, _derived=None, _output=None):
+    """ParameterError for --positions displacements: YADE integrates absolute positions."""
+    if params.positions != "absolute":
+        raise ParameterError("--positions", f"{params.positions}: YADE integrates absolute "
+                             "positions", "absolute (displacements: fast engine)")
 
 
 def add_spheres(params, derived, positions, material):
