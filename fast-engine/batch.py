@@ -32,6 +32,7 @@ def pack(specs):
     width = max(s.derived.table.shape[1] for s in specs)
     tables = np.zeros((len(specs), 2, width))
     tables[:, 0, :] = np.inf  # padding past a table's end reads as its last value
+    potentials = np.zeros((len(specs), specs[0].derived.potential.size))
     x = np.zeros(s_off[-1])
     intact = np.ones(b_off[-1], dtype=np.bool_)
     for c, spec in enumerate(specs):
@@ -42,9 +43,12 @@ def pack(specs):
         fpar[c, kernel.F_DAMP], fpar[c, kernel.F_T_MAX] = d.damp, p.t_max
         fpar[c, kernel.F_OVERLAP] = parameters.OVERLAP_LIMIT * p.radius
         fpar[c, kernel.F_GAP], fpar[c, kernel.F_SPACING] = d.S0, d.spacing
+        fpar[c, kernel.F_WORK], fpar[c, kernel.F_U_MIN] = d.work, d.u_min
+        fpar[c, kernel.F_MARGIN] = parameters.SETTLED_MARGIN
+        potentials[c] = d.potential
         relative = p.positions == "displacements"
         ipar[c] = [d.law, p.front_criterion == "two-sided", p.reform_bridges,
-                   spec.output.snapshot_every, relative]
+                   spec.output.snapshot_every, relative, p.end == "settled"]
         coeffs[c] = d.coeffs
         w = d.table.shape[1]
         tables[c, :, :w] = d.table
@@ -59,8 +63,9 @@ def pack(specs):
         s_prev=np.zeros(nb), f0=np.zeros(nb), reached=np.zeros((eps.size, nb), dtype=np.bool_),
         front_t=np.full((eps.size, nb), np.nan), rupture_t=np.full(nb, np.nan),
         step=np.zeros(nc, dtype=np.int64), status=np.zeros(nc, dtype=np.int64),
-        n_reformed=np.zeros(nc, dtype=np.int64), work_s=np.zeros(nb_max), work_f=np.zeros(nb_max))
-    return kernel.Chains(s_off, b_off, fpar, ipar, coeffs, tables, eps), state
+        n_reformed=np.zeros(nc, dtype=np.int64), paper_end=np.full(nc, -1, dtype=np.int64),
+        work_s=np.zeros(nb_max), work_f=np.zeros(nb_max))
+    return kernel.Chains(s_off, b_off, fpar, ipar, coeffs, tables, potentials, eps), state
 
 
 def buffers(chains, events=None, snapshot_rows=None):
@@ -140,10 +145,12 @@ def _finish(spec, writer, chains, state, c, busy, draw):
     bridges = slice(b0, b0 + n - 1)
     result = outcome.RunResult(
         steps=int(k), t_end=k * d.dt,
-        ended_by="collapsed" if status == kernel.COLLAPSED else "time_limit",
+        ended_by={kernel.COLLAPSED: "collapsed", kernel.SETTLED: "settled"}.get(status,
+                                                                              "time_limit"),
         intact=state.intact[bridges].copy(), x=x, v=state.v[s0:s0 + n].copy(),
         rupture_t=state.rupture_t[bridges].copy(), front_t=state.front_t[:, bridges].copy(),
-        n_reformed=int(state.n_reformed[c]), wall_time_s=float(busy))
+        n_reformed=int(state.n_reformed[c]), wall_time_s=float(busy),
+        paper_end_step=int(state.paper_end[c]) if state.paper_end[c] >= 0 else None)
     import numba
     summary = outcome.finalize(writer, p, d, "fast", result,
                                provenance.versions(yade=None, numba=numba.__version__), draw)

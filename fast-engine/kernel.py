@@ -29,6 +29,7 @@ from collections import namedtuple
 from pathlib import Path
 
 import capillary
+import chain_energy
 import hertz
 
 
@@ -40,7 +41,7 @@ def _cache_dir():
     not reuse a stale compiled advance(): the directory name hashes all three.
     """
     digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes()
-                                     for m in (capillary, hertz))
+                                     for m in (capillary, chain_energy, hertz))
                             + Path(__file__).read_bytes()).hexdigest()[:16]
     return str(Path(__file__).resolve().parent / "__pycache__" / f"numba-{digest}")
 
@@ -54,24 +55,27 @@ numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]  # if numba was imported 
 OPTS = dict(cache=True, error_model="numpy")
 cap_force = numba.njit(inline="always", **OPTS)(capillary.separated_kernel)
 contact_force = numba.njit(inline="always", **OPTS)(hertz.contact_kernel)
+energy_of = numba.njit(**OPTS)(chain_energy.mechanical_energy)
+is_settled = numba.njit(inline="always", **OPTS)(chain_energy.settled)
 
 # The arrays of a batch of chains (sphere arrays concatenated, chain c's spheres at
 # s_off[c]:s_off[c+1], its bridges at b_off[c]:b_off[c+1]), as three records:
-Chains = namedtuple("Chains", "s_off b_off fpar ipar coeffs tables eps")  # fixed inputs
+Chains = namedtuple("Chains", "s_off b_off fpar ipar coeffs tables potentials eps")  # fixed
 State = namedtuple("State", "x v intact contact s_prev f0 reached front_t rupture_t "  # evolving
-                   "step status n_reformed work_s work_f")
+                   "step status n_reformed paper_end work_s work_f")
 Buffers = namedtuple("Buffers", "ev_i ev_f snap_i snap_f snap_x snap_v")  # events, snapshots
 
 # chain status
-RUNNING, COLLAPSED, TIME_LIMIT, NONFINITE, OVERLAP = range(5)
+RUNNING, COLLAPSED, TIME_LIMIT, NONFINITE, OVERLAP, SETTLED = range(6)
 # event kinds, in the order of rundir.EVENT_KINDS
 CUT, RUPTURE, FRONT, CONTACT_START, CONTACT_END, REFORM = range(6)
 # per-chain float parameters (columns of `fpar`)
-F_DT, F_TWO_R, F_S_R, F_CONTACT, F_MASS, F_RHO, F_DAMP, F_T_MAX, F_OVERLAP, F_GAP, F_SPACING = range(11)
-N_FPAR = 11
+(F_DT, F_TWO_R, F_S_R, F_CONTACT, F_MASS, F_RHO, F_DAMP, F_T_MAX, F_OVERLAP, F_GAP, F_SPACING,
+ F_WORK, F_U_MIN, F_MARGIN) = range(14)
+N_FPAR = 14
 # per-chain int parameters (columns of `ipar`)
-I_LAW, I_TWO_SIDED, I_REFORM, I_SNAP_EVERY, I_DISPLACEMENTS = range(5)
-N_IPAR = 5
+I_LAW, I_TWO_SIDED, I_REFORM, I_SNAP_EVERY, I_DISPLACEMENTS, I_SETTLED = range(6)
+N_IPAR = 6
 
 
 @numba.njit(**OPTS)
@@ -122,9 +126,9 @@ def advance(chains, state, buffers, max_steps):
     written). It returns early, with every state consistent, when a buffer
     could overflow in the next step; call again to continue.
     """
-    s_off, b_off, fpar, ipar, coeffs, tables, eps = chains
+    s_off, b_off, fpar, ipar, coeffs, tables, potentials, eps = chains
     (x, v, intact, contact, s_prev, f0, reached, front_t, rupture_t, step, status, n_reformed,
-     work_s, work_f) = state
+     paper_end, work_s, work_f) = state
     ev_i, ev_f, snap_i, snap_f, snap_x, snap_v = buffers
     n_eps = eps.size
     last = n_eps - 1
@@ -167,6 +171,8 @@ def advance(chains, state, buffers, max_steps):
         displacements = ipar[c, I_DISPLACEMENTS] != 0
         gap = fpar[c, F_GAP]
         spacing = fpar[c, F_SPACING]
+        # --end settled: after the paper's stop, run on until no bridge can break any more
+        settle = ipar[c, I_SETTLED] != 0
         unreached = 0  # bridges not reached at the last eps
         for i in range(nb):
             if not reached[last, b0 + i]:
@@ -267,8 +273,16 @@ def advance(chains, state, buffers, max_steps):
             if k % snap_every == 0:
                 n_snap, n_rows = _snapshot(snap_i, snap_f, snap_x, snap_v, n_snap, n_rows, c, k,
                                            t, x, v, s0, n, spacing, displacements)
-            if finished or t >= t_max:
-                status[c] = COLLAPSED if finished else TIME_LIMIT
+            if finished and paper_end[c] < 0:
+                paper_end[c] = k
+            done = finished
+            if settle:
+                done = paper_end[c] >= 0 and is_settled(
+                    energy_of(S, v[s0:s0 + n], intact[b0:b0 + nb], mass, rho, f_contact,
+                              potentials[c], s_r),
+                    fpar[c, F_WORK], fpar[c, F_U_MIN], nb, fpar[c, F_MARGIN])
+            if done or t >= t_max:
+                status[c] = (SETTLED if settle else COLLAPSED) if done else TIME_LIMIT
                 if k % snap_every != 0:
                     n_snap, n_rows = _snapshot(snap_i, snap_f, snap_x, snap_v, n_snap, n_rows, c,
                                                k, t, x, v, s0, n, spacing, displacements)

@@ -49,6 +49,9 @@ HELP = {
     "positions": ("MODE", "absolute: integrate the sphere positions x_i, as YADE and the paper "
                   "do (motion below half an ulp of x is lost); displacements: integrate "
                   "u_i = x_i - (i-1) d, which keeps it (fast engine only)"),
+    "end": ("RULE", "when a run ends: paper (the paper's rule: every intact bridge collapsed, "
+            "S <= 0) or settled (run on until no bridge can break any more: the mechanical "
+            "energy is below half the work to break one bridge; docs/end-rule.md)"),
     "allow_extrapolation": (None, "run the Bagheri law outside its fit domain "
                             "(1e-6 <= V/R^3 <= 0.1, theta <= 50 deg) with a warning"),
     "out": ("DIR", "run directory (default runs/<engine>-n<N>-a<ALPHA>-<hash>), written "

@@ -12,6 +12,7 @@ import numpy as np
 import fragments
 import front_linear
 import layout
+import parameters
 import rundir
 
 # Fields that differ between two runs of the same inputs on the same code.
@@ -24,7 +25,7 @@ class RunResult:
     """State of a finished run (0-based arrays; bridge k joins spheres k, k+1)."""
     steps: int
     t_end: float            # s
-    ended_by: str           # "collapsed" or "time_limit"
+    ended_by: str           # "collapsed" (the paper's rule), "settled" or "time_limit"
     intact: np.ndarray      # (n-1,) bool
     x: np.ndarray           # (n,) m
     v: np.ndarray           # (n,) m/s
@@ -32,6 +33,7 @@ class RunResult:
     front_t: np.ndarray     # (n_eps, n-1) s, front arrival, NaN if never reached
     n_reformed: int
     wall_time_s: float
+    paper_end_step: int = None  # first step at which the paper's end rule held (None: never)
 
 
 @dataclass
@@ -41,6 +43,24 @@ class Finished:
     spec: object
     summary: dict = None
     error: str = None
+
+
+def _paper_end(result, derived):
+    """When the paper's end rule first held and the fragments then (None if never).
+    With --end paper it is the end itself; with settled, what the paper would report
+    (fragments None when bridges re-form: their states then are not recorded)."""
+    k = result.paper_end_step
+    if k is None:
+        return None
+    t = k * derived.dt
+    out = {"step": int(k), "t": t, "fragment_lengths": None, "n_broken": None}
+    if not result.n_reformed:
+        ruptured = np.isfinite(result.rupture_t)
+        cut = ~result.intact & ~ruptured
+        broken = cut | (ruptured & (result.rupture_t <= t))
+        out["fragment_lengths"] = fragments.fragment_lengths(~broken)
+        out["n_broken"] = int(np.count_nonzero(broken))
+    return out
 
 
 def _finite_or_none(x):
@@ -104,6 +124,11 @@ def build_summary(params, derived, engine, result, versions, params_hash, notes=
         auto_notes.append(f"long chain (n > {LONG_CHAIN}): the uniform chain is an unstable "
                      "equilibrium, any noise may break it before the front arrives "
                      "(SPEC.md section 10)")
+    if params.end == "settled":
+        auto_notes.append("--end settled: run on after the paper's stop (every intact bridge "
+                          "collapsed) until no bridge can break any more: mechanical energy "
+                          f"< {parameters.SETTLED_MARGIN:g} x the work W to break one bridge, less "
+                          "(n-1) times the least energy a collapsed bridge holds")
     if result.ended_by == "time_limit":
         auto_notes.append(f"stopped at the time limit t_max = {params.t_max:g} s before the "
                      "chain had collapsed")
@@ -142,6 +167,8 @@ def build_summary(params, derived, engine, result, versions, params_hash, notes=
         "front_velocity_slope_error": slope_errors,
         "front_velocity_linear": linear.v_star,
         "ruptures": ruptures,
+        "end_rule": params.end,
+        "paper_end": _paper_end(result, derived),
         "n_reformed": int(result.n_reformed),
         "capillary": params.capillary,
         "rupture": params.rupture,

@@ -25,6 +25,8 @@ CAPILLARY_LAWS = tuple(capillary.LAW_CODES)
 RUPTURE_MODELS = ("willett", "lian", "young-laplace")
 FRONT_CRITERIA = ("two-sided", "paper-literal")
 POSITIONS = ("absolute", "displacements")
+END_RULES = ("paper", "settled")
+SETTLED_MARGIN = 0.5    # --end settled: stop once E < SETTLED_MARGIN W - (n-1)|U_min|
 DEFAULT_FRONT_EPS = (1e-16, 1e-12, 1e-8, 1e-4, 1e-2)
 
 # Bits kept in the initial sphere spacing d: with 24 significant bits every
@@ -64,6 +66,7 @@ class ChainParams:
     naive_spacing: bool = False
     allow_extrapolation: bool = False
     positions: str = "absolute"
+    end: str = "paper"
 
     def to_dict(self):
         d = dataclasses.asdict(self)
@@ -129,6 +132,7 @@ _VALID = {
     "front_eps": "numbers in (0, 1)",
     "front_criterion": ", ".join(FRONT_CRITERIA),
     "positions": ", ".join(POSITIONS),
+    "end": ", ".join(END_RULES),
     "dt": "finite, > 0 s",
     "t_max": "finite, > 0 s",
     "seed": "integer, 0 <= seed < 2^63",
@@ -192,7 +196,7 @@ def _convert(name, value):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         return _number(name, value, int)
-    if name in ("capillary", "rupture", "front_criterion", "positions", "out"):
+    if name in ("capillary", "rupture", "front_criterion", "positions", "end", "out"):
         return None if value is None else str(value)
     if name == "dt" and (value is None or str(value).strip().lower() in ("", "auto")):
         return None
@@ -215,6 +219,7 @@ def validate(p):
     _require(p.front_criterion in FRONT_CRITERIA, "front_criterion",
              f"unknown criterion {p.front_criterion!r}")
     _require(p.positions in POSITIONS, "positions", f"unknown {p.positions!r}")
+    _require(p.end in END_RULES, "end", f"unknown rule {p.end!r}")
     _require(not (p.naive_spacing and p.positions == "displacements"), "positions",
              "displacements from exact lattice sites have no naive spacing")
     for v in p.front_eps:
@@ -276,6 +281,8 @@ class Derived:
     table: np.ndarray = field(default=None, repr=False)
     F0: float = 0.0          # N, initial capillary force of every bridge
     work: float = 0.0        # J, integral of F_c from 0 to S_r
+    potential: np.ndarray = field(default=None, repr=False)  # J, U(S) on 4001 points of [0, S_r]
+    u_min: float = 0.0       # J, minimum of capillary + Hertz energy of a collapsed bridge
     v_ref: float = 0.0       # m/s, impact speed if one bridge's work became kinetic
     t_contact: float = 0.0   # s, Hertz contact time at v_ref
     dt: float = 0.0          # s, time step in use
@@ -419,7 +426,12 @@ def _derive(p):
         grid = np.linspace(0.0, S_r, 4001)[1:]
         forces = capillary.separated_kernel(grid, law, coeffs, table)
         F0 = float(capillary.separated_kernel(np.array([S0]), law, coeffs, table)[0])
-    work = float(np.trapz(np.concatenate([[f_contact], forces]), dx=S_r / 4000))
+    f_all = np.concatenate([[f_contact], forces])
+    work = float(np.trapz(f_all, dx=S_r / 4000))
+    potential = np.concatenate([[0.0], np.cumsum(0.5 * (f_all[1:] + f_all[:-1]) * (S_r / 4000))])
+    # a collapsed bridge: -F_c(0) xi + (2/5) rho xi^(5/2), least at xi* = (F_c(0)/rho)^(2/3)
+    xi_star = (f_contact / rho) ** (2.0 / 3.0)
+    u_min = -0.6 * f_contact * xi_star
     m_eff = mass / 2
     v_ref = math.sqrt(2 * work / m_eff)
     t_c = float(hertz.contact_time(v_ref, rho, m_eff))
@@ -430,7 +442,7 @@ def _derive(p):
     return Derived(theta=theta, mass=mass, m_eff=m_eff, rho=rho, damp=1.5 * p.dissipation * rho,
                    S_r=S_r, spacing=spacing, S0=S0, alpha=S_r / S0, length=(p.n - 1) * spacing,
                    law=law, coeffs=coeffs, contact_force=float(f_contact), table=table, F0=F0,
-                   work=work, v_ref=v_ref, t_contact=t_c, dt=dt, dt_limit=dt_limit,
+                   work=work, potential=potential, u_min=float(u_min), v_ref=v_ref, t_contact=t_c, dt=dt, dt_limit=dt_limit,
                    dt_auto=p.dt is None, extrapolated=extrapolated)
 
 

@@ -10,7 +10,8 @@ from grids import RUNS_ROOT
 
 SUMMARY_COLUMNS = ("alpha", "S0", "S_r", "dt", "steps", "t_end", "ended_by", "n_broken",
                    "broken_fraction", "n_fragments", "first_fragment_length", "front_velocity",
-                   "n_reformed", "extrapolated", "wall_time_s", "schema_version")
+                   "front_velocity_linear", "n_reformed", "extrapolated", "wall_time_s",
+                   "schema_version")
 
 
 def summary_row(run_dir, s):
@@ -26,6 +27,9 @@ def summary_row(run_dir, s):
         row[f"front_velocity_eps_{e}"] = v
     for e, t in s["front_time_by_eps"].items():
         row[f"front_time_eps_{e}"] = t
+    for e, v in s["front_velocity_slope"].items():
+        row[f"front_velocity_slope_eps_{e}"] = v
+        row[f"front_velocity_slope_error_eps_{e}"] = s["front_velocity_slope_error"][e]
     row["version"] = s["versions"]["project"]
     return row
 

@@ -31,7 +31,9 @@ import numpy as np
 import yade
 
 import capillary
+import chain_energy
 import hertz
+import parameters
 from monitor import ChainMonitor, quiet, restore
 
 O = yade.Omega()
@@ -58,6 +60,7 @@ class BridgeEngine(ChainMonitor):
         self._law = (derived.law, tuple(np.asarray(derived.coeffs, float).tolist()), derived.table)
         self._in_contact = False     # == self.contact.any()
         self._add_force = None       # O.forces.addF, taken at step 0
+        self.settle = params.end == "settled"
 
     # -- helpers -------------------------------------------------------------------
     def _contact_velocities(self, b):
@@ -162,9 +165,17 @@ class BridgeEngine(ChainMonitor):
         self.S_prev = S
 
         self.snapshot(k, t, x)
-        finished = self.collapsed(S)
-        if finished or t >= self.params.t_max:
-            self.end(k, t, x, "collapsed" if finished else "time_limit")
+        done = finished = self.collapsed(S)
+        if finished and self.paper_end_step is None:
+            self.paper_end_step = k
+        if self.settle:  # --end settled: on until no bridge can break (chain_energy)
+            done = self.paper_end_step is not None and chain_energy.settled(
+                chain_energy.mechanical_energy(S, self.velocities(), intact, d.mass, d.rho,
+                                               d.contact_force, d.potential, d.S_r),
+                d.work, d.u_min, self.n - 1, parameters.SETTLED_MARGIN)
+        if done or t >= self.params.t_max:
+            self.end(k, t, x, ("settled" if self.settle else "collapsed") if done
+                     else "time_limit")
 
     def collapsed(self, S):
         """The end of SPEC.md section 7: no intact bridge is stretched (S > 0)."""

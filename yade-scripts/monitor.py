@@ -122,6 +122,7 @@ class ChainMonitor:
         self.steps = 0
         self.started = None
         self.final_x = self.final_v = None
+        self.paper_end_step = None   # first step at which the paper's end rule held
         # front thresholds: eps where a bridge is not reached yet, +inf where it is
         self._front_thr = np.repeat(self.eps[:, None], n - 1, axis=1)
         self._front_done = False     # == self.reached[-1].all(), updated when it changes
@@ -224,4 +225,5 @@ class ChainMonitor:
                          ended_by=self.ended_by, intact=np.array(intact, dtype=bool),
                          x=self.final_x, v=self.final_v, rupture_t=self.rupture_t,
                          front_t=self.front_t, n_reformed=self.n_reformed,
-                         wall_time_s=time.perf_counter() - self.started)
+                         wall_time_s=time.perf_counter() - self.started,
+                         paper_end_step=self.paper_end_step)
