@@ -6,9 +6,9 @@ SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT_PKGS := yade python3-numpy python3-scipy python3-pandas python3-matplotlib \
             python3-pytest python3-numba python3-hypothesis python3-tqdm \
             python3-distributed python3-dask chromium ffmpeg \
-            xvfb xauth imagemagick libgl1-mesa-dri
+            xvfb xauth imagemagick libgl1-mesa-dri liggghts
 
-# one chain:  make chain ENGINE=yade|fast N=32 ALPHA=1.5 OUT=runs/x ARGS="--theta-deg 20"
+# one chain:  make chain ENGINE=yade|fast|yade-native|liggghts|liggghts-easo N=32 ALPHA=1.5 OUT=runs/x ARGS="--theta-deg 20"
 ENGINE ?= fast
 N      ?= 32
 ALPHA  ?= 1.5
@@ -51,15 +51,19 @@ test: deps  ## run the test suite (pytest on /usr/bin/python3; no tests = failur
 run: deps  ## the default chain in YADE: n = 32, alpha = 1.5, output in runs/, with a picture
 	$(YADE) -n -x yade-scripts/chain.py --n 32 --alpha 1.5 --picture $(ARGS)
 
-chain: deps  ## one chain on ENGINE=yade|fast|yade-native with N, ALPHA, OUT and ARGS="--option value ..."
+chain: deps  ## one chain on ENGINE=yade|fast|yade-native|liggghts|liggghts-easo with N, ALPHA, OUT and ARGS="--option value ..."
 ifeq ($(ENGINE),yade)
 	$(YADE) -n -x yade-scripts/chain.py $(CHAIN_ARGS)
 else ifeq ($(ENGINE),fast)
 	$(PY) fast-engine/fast_chain.py $(CHAIN_ARGS)
 else ifeq ($(ENGINE),yade-native)
 	$(YADE) -n -x yade-scripts/native_chain.py $(CHAIN_ARGS)
+else ifeq ($(ENGINE),liggghts)
+	$(PY) yade-scripts/liggghts_chain.py $(CHAIN_ARGS)
+else ifeq ($(ENGINE),liggghts-easo)
+	$(PY) yade-scripts/liggghts_chain.py --liggghts-model easo $(CHAIN_ARGS)
 else
-	@echo "error: ENGINE: unknown engine '$(ENGINE)' (valid: yade, fast, yade-native)" >&2; exit 2
+	@echo "error: ENGINE: unknown engine '$(ENGINE)' (valid: yade, fast, yade-native, liggghts, liggghts-easo)" >&2; exit 2
 endif
 
 sweep: deps  ## run a parameter grid (resumable; parallel with make -jN); results/<SWEEP>.csv

@@ -15,7 +15,7 @@ import options
 import rundir
 
 BATCH_MAX = 12
-YADE_TIMEOUT = 6 * 3600
+RUN_TIMEOUT = 6 * 3600   # s, one run of a subprocess engine
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,24 +40,45 @@ def _run_fast(specs):
     return reports
 
 
-def yade_script(script):
-    """An Engine.run that runs yade -n -x yade-scripts/<script> once per spec."""
+def command_engine(argv_of):
+    """An Engine.run that runs the command argv_of(spec) once per spec (a subprocess in
+    the project's root) and reads the run directory it wrote."""
     def run(specs):
         reports = []
         for spec in specs:
-            cmd = ["yade", "-n", "-x", str(layout.ROOT / "yade-scripts" / script),
-                   *options.to_argv(spec.params, spec.output)]
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=YADE_TIMEOUT,
-                                  cwd=layout.ROOT)
+            proc = subprocess.run(argv_of(spec), capture_output=True, text=True,
+                                  timeout=RUN_TIMEOUT, cwd=layout.ROOT)
             if proc.returncode == 0 and rundir.is_complete(spec.out, verify=False):
                 reports.append({"out": spec.out, "status": "done",
                                 "ended_by": rundir.read_summary(spec.out)["ended_by"]})
             else:
                 lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("error")]
                 reports.append({"out": spec.out, "status": "failed",
-                                "reason": lines[-1] if lines else f"yade exit {proc.returncode}"})
+                                "reason": lines[-1] if lines else f"exit {proc.returncode}"})
         return reports
     return run
+
+
+def yade_script(script):
+    """An Engine.run: yade -n -x yade-scripts/<script> [options] per spec."""
+    return command_engine(lambda spec: ["yade", "-n", "-x", str(layout.ROOT / "yade-scripts" / script),
+                                        *options.to_argv(spec.params, spec.output)])
+
+
+def liggghts_script(model):
+    """An Engine.run: /usr/bin/python3 yade-scripts/liggghts_chain.py with LIGGGHTS's
+    cohesion model `model` (washino or easo) per spec."""
+    return command_engine(lambda spec: [sys.executable,
+                                        str(layout.ROOT / "yade-scripts" / "liggghts_chain.py"),
+                                        "--liggghts-model", model,
+                                        *options.to_argv(spec.params, spec.output)])
+
+
+def _liggghts(params):
+    """What liggghts_chain.py runs: LIGGGHTS's own law (--capillary rabinovich stands for
+    it), Lian's rupture distance, bridges that re-form (its parse())."""
+    return dataclasses.replace(params, capillary="rabinovich", rupture="lian",
+                               reform_bridges=True)
 
 
 def _native(params):
@@ -73,6 +94,8 @@ ENGINES = {e.name: e for e in (
     Engine("fast", _run_fast, batched=True),
     Engine("yade", yade_script("chain.py")),
     Engine("yade-native", yade_script("native_chain.py"), adapt=_native),
+    Engine("liggghts", liggghts_script("washino"), adapt=_liggghts),
+    Engine("liggghts-easo", liggghts_script("easo"), adapt=_liggghts),
 )}
 
 

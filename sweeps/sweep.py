@@ -1,7 +1,7 @@
 """Parameter sweeps: resumable, parallel, on one machine or a Dask cluster.
 
     /usr/bin/python3 sweeps/sweep.py run NAME [--alphas LIST] [--ns LIST]
-        [--grid KEY=LIST ...] [--engine fast|yade|yade-native] [--jobs N]
+        [--grid KEY=LIST ...] [--engine fast|yade|yade-native|liggghts|liggghts-easo] [--jobs N]
         [--executor local|dask --scheduler ADDRESS] [chain options ...]
     /usr/bin/python3 sweeps/sweep.py aggregate NAME     # results/NAME.csv
     /usr/bin/python3 sweeps/sweep.py table NAME [...]   # a yade-batch table of the grid
