@@ -8,7 +8,7 @@ APT_PKGS := yade python3-numpy python3-scipy python3-pandas python3-matplotlib \
             python3-distributed python3-dask chromium ffmpeg \
             xvfb xauth imagemagick libgl1-mesa-dri liggghts
 
-# one chain:  make chain ENGINE=yade|fast|yade-native|liggghts|liggghts-easo N=32 ALPHA=1.5 OUT=runs/x ARGS="--theta-deg 20"
+# one chain:  make chain ENGINE=yade|fast|yade-native|yade-mindlin|liggghts|liggghts-easo N=32 ALPHA=1.5 OUT=runs/x ARGS="--theta-deg 20"
 ENGINE ?= fast
 N      ?= 32
 ALPHA  ?= 1.5
@@ -31,7 +31,7 @@ SWEEP_ARGS = $(if $(SWEEP),"$(SWEEP)") --engine $(ENGINE) --alphas "$(ALPHAS)" -
              $(if $(DASK_SCHEDULER),--scheduler $(DASK_SCHEDULER)) $(if $(JOBS),--jobs $(JOBS)) $(ARGS)
 
 .PHONY: help deps test run chain sweep aggregate batch-table paper figures crosscheck report \
-        report-check bench clean gui-check theory
+        report-check bench clean gui-check theory bridges-example bridges-bench
 
 help:  ## this list
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
@@ -51,19 +51,21 @@ test: deps  ## run the test suite (pytest on /usr/bin/python3; no tests = failur
 run: deps  ## the default chain in YADE: n = 32, alpha = 1.5, output in runs/, with a picture
 	$(YADE) -n -x yade-scripts/chain.py --n 32 --alpha 1.5 --picture $(ARGS)
 
-chain: deps  ## one chain on ENGINE=yade|fast|yade-native|liggghts|liggghts-easo with N, ALPHA, OUT and ARGS="--option value ..."
+chain: deps  ## one chain on ENGINE=yade|fast|yade-native|yade-mindlin|liggghts|liggghts-easo with N, ALPHA, OUT and ARGS="--option value ..."
 ifeq ($(ENGINE),yade)
 	$(YADE) -n -x yade-scripts/chain.py $(CHAIN_ARGS)
 else ifeq ($(ENGINE),fast)
 	$(PY) fast-engine/fast_chain.py $(CHAIN_ARGS)
 else ifeq ($(ENGINE),yade-native)
 	$(YADE) -n -x yade-scripts/native_chain.py $(CHAIN_ARGS)
+else ifeq ($(ENGINE),yade-mindlin)
+	$(YADE) -n -x yade-scripts/chain.py --contact yade-mindlin $(CHAIN_ARGS)
 else ifeq ($(ENGINE),liggghts)
 	$(PY) yade-scripts/liggghts_chain.py $(CHAIN_ARGS)
 else ifeq ($(ENGINE),liggghts-easo)
 	$(PY) yade-scripts/liggghts_chain.py --liggghts-model easo $(CHAIN_ARGS)
 else
-	@echo "error: ENGINE: unknown engine '$(ENGINE)' (valid: yade, fast, yade-native, liggghts, liggghts-easo)" >&2; exit 2
+	@echo "error: ENGINE: unknown engine '$(ENGINE)' (valid: yade, fast, yade-native, yade-mindlin, liggghts, liggghts-easo)" >&2; exit 2
 endif
 
 sweep: deps  ## run a parameter grid (resumable; parallel with make -jN); results/<SWEEP>.csv
@@ -90,6 +92,13 @@ report: deps  ## comparison report: report/index.html (self-contained) + report/
 
 report-check:  ## load report/index.html in headless Chromium: no console errors, not blank
 	$(PY) postprocess/check_report.py --page report/index.html
+
+bridges-example: deps  ## the 3D wet agglomerate (runs/wet-agglomerate) and its picture
+	$(YADE) -n -x yade-scripts/examples/wet_agglomerate.py $(ARGS)
+	$(PY) yade-scripts/examples/plot_wet_agglomerate.py runs/wet-agglomerate
+
+bridges-bench: deps  ## µs per step of the 3D capillary engine vs YADE native, N = 100, 1000, 4000
+	$(YADE) -n -x bench/bridges_bench.py $(ARGS)
 
 gui-check: deps  ## the GUI headless under Xvfb: screenshots checked from pixels, data = batch bytes (~10 s)
 	$(PY) -m pytest -q -p no:cacheprovider tests/test_gui.py

@@ -52,7 +52,8 @@ import rundir  # noqa: E402
 
 PY = "/usr/bin/python3"
 MARK = "RESULT-JSON:"
-SECTIONS = ("plugin", "fast", "limit", "scaling", "sweep")
+SECTIONS = ("plugin", "fast", "limit", "quiet", "long", "scaling", "sweep", "bridges")
+BRIDGES_NS = (100, 1000, 4000)
 SCALING_NS = (16, 32, 64, 128, 256, 512, 1024)
 SNAPSHOT_EVERY = 200  # the default of both command lines
 NATIVE_STEPS = {32: 60000, 256: 20000}  # ~0.6 s and ~1.6 s: long enough not to be a load spike
@@ -160,8 +161,8 @@ def section_plugin(args):
         row["raw"] = res
         out["rows"].append(row)
         out["targets"].append(target(
-            1, f"YADE plugin / YADE native, µs per step, n = {n}", row["ratio"],
-            5.0 if n == 32 else None, unit="x",
+            1, f"YADE plugin / YADE native, µs per step, n = {n} (#19.4)", row["ratio"],
+            3.0 if n == 32 else 1.5, unit="x",
             note=f"{row['plugin_us']:.3g} / {row['native_us']:.3g} µs; CPU time "
                  f"{row['ratio_cpu']:.3g}x"))
     out["profile"] = section_profile(args)
@@ -259,7 +260,7 @@ def section_fast(args):
                100, "higher", "x",
                note=f"{row['yade_loop_s']:.3g} s / {row['fast_kernel_s']:.3g} s; "
                     f"bit-identical outputs: {fmt(identical)}"),
-        target(2, "fast engine / YADE plugin, n = 32, α = 2 (with output)",
+        target(2, "fast engine / YADE plugin, n = 32, α = 2 (with output, #19.5)",
                row["speedup_with_output"], 100, "higher", "x",
                note=f"{row['yade_total_s']:.3g} s / {row['fast_total_s']:.3g} s"),
         target(2, "fast engine: load compiled kernel / cold compile", row["fast_load_s"], None,
@@ -323,8 +324,14 @@ def section_limit(args):
     except (OSError, subprocess.CalledProcessError) as exc:
         log(f"no C reference ({exc}); the numba reference is the limit")
         c_fn = None
+    try:
+        simd_fn, simd_report = reference.build_simd(build)
+    except (OSError, subprocess.CalledProcessError) as exc:
+        log(f"no SIMD C reference ({exc})")
+        simd_fn, simd_report = None, []
     finally:
         shutil.rmtree(build, ignore_errors=True)
+    out["simd_vectorization_report"] = simd_report
     batch.warm_up()
     reference.warm_up()
 
@@ -338,7 +345,8 @@ def section_limit(args):
         p4 = parameters.make(n=4, alpha=2.0)
         kernel(p4, parameters.derive(p4), Path(warm) / "w")
     ref = "ref-c" if c_fn else "ref-numba"
-    for n, reps in ((32, 5 * args.reps), (256, args.reps + 2)):  # n = 32: runs of ~6 ms
+    sizes = ((32, 5 * args.reps), (256, args.reps + 2), (1024, args.reps))  # n = 32: ~6 ms runs
+    for n, reps in sizes:
         p = parameters.make(n=n, alpha=2.0)
         d = parameters.derive(p)
         tmp = Path(tempfile.mkdtemp(prefix="bench-limit-"))
@@ -347,7 +355,10 @@ def section_limit(args):
         makers = {"fast": lambda: kernel(p, d, tmp / f"r{next(counter)}")}
         if c_fn:
             makers["ref-c"] = lambda: vars(reference.run_c(c_fn, p, d))
-        makers["ref-numba"] = lambda: vars(reference.run_numba(p, d))
+        if simd_fn:
+            makers["ref-simd"] = lambda: vars(reference.run_simd(simd_fn, p, d))
+        if n <= 256:  # the numba reference is as slow as the old kernel: not needed beyond
+            makers["ref-numba"] = lambda: vars(reference.run_numba(p, d))
         res = interleave(makers, reps)
         shutil.rmtree(tmp, ignore_errors=True)
         steps = res["fast"][0]["steps"]
@@ -360,7 +371,18 @@ def section_limit(args):
         for name, rs in res.items():
             row[f"{name}_ns"] = statistics.median(r["seconds"] for r in rs) / ((steps + 1) * n) * 1e9
         row["fast_over_ref"] = row["fast_ns"] / row[f"{ref}_ns"]
-        row["ref-numba_over_ref"] = row["ref-numba_ns"] / row[f"{ref}_ns"]
+        if "ref-numba_ns" in row:
+            row["ref-numba_over_ref"] = row["ref-numba_ns"] / row[f"{ref}_ns"]
+        if simd_fn:
+            row["fast_over_simd"] = row["fast_ns"] / row["ref-simd_ns"]
+            out["targets"].append(target(
+                3, f"fast engine / SIMD C reference, per sphere-step, n = {n} (#19.1)",
+                row["fast_over_simd"], 1.5 if n == 1024 else None, unit="x",
+                note=f"{row['fast_ns']:.3g} / {row['ref-simd_ns']:.3g} ns; same final bits: "
+                     f"{fmt(same.get('ref-simd'))}"))
+        if n == 1024:
+            out["targets"].append(target(3, "fast engine, ns per sphere-step, n = 1024 (#19.1)",
+                                         row["fast_ns"], 4.0, unit="ns"))
         out["rows"].append(row)
         note = f"{row['fast_ns']:.3g} / {row[f'{ref}_ns']:.3g} ns; same final bits: " \
                f"{fmt(all(same.values()))}"
@@ -371,6 +393,64 @@ def section_limit(args):
             out["targets"].append(target(3, "fast engine, ns per sphere-step, n = 256",
                                          row["fast_ns"], 20.0, unit="ns"))
     return out
+
+
+# --- #19.2 the quiet tail, #19.3 a long chain ---------------------------------------------------
+
+def kernel_run(n, alpha=2.0, skip=True, t_max=None):
+    """One chain through kernel.advance alone (no output), in-process; seconds, steps, state."""
+    import batch
+    import kernel
+    kw = {} if t_max is None else {"t_max": t_max}
+    p = parameters.make(n=n, alpha=alpha, **kw)
+    chains, state = batch.pack([parameters.RunSpec("fast", p, parameters.OutputOptions())])
+    chains.ipar[:, kernel.I_SKIP_QUIET] = int(skip)
+    buf = batch.buffers(chains)
+    t0 = time.perf_counter()
+    while state.status[0] == kernel.RUNNING:
+        kernel.advance(chains, state, buf, batch.CHUNK_STEPS)
+    seconds = time.perf_counter() - t0
+    return {"seconds": seconds, "steps": int(state.step[0]), "x": state.x.copy(),
+            "v": state.v.copy(), "status": int(state.status[0])}
+
+
+def section_quiet(args):
+    """The kernel with and without skipping the quiet tail (exact: same final bits), interleaved."""
+    import batch
+    batch.warm_up()
+    out = {"rows": [], "targets": []}
+    sizes = ((256, args.reps + 2), (1024, args.reps)) + (() if args.quick else ((4096, 1),))
+    for n, reps in sizes:
+        log(f"quiet tail, n = {n} (load {loadavg()})")
+        res = interleave({"skip": lambda n=n: kernel_run(n, skip=True),
+                          "full": lambda n=n: kernel_run(n, skip=False)}, reps)
+        a, b = res["skip"][0], res["full"][0]
+        same = bool(a["steps"] == b["steps"] and np.array_equal(a["x"], b["x"])
+                    and np.array_equal(a["v"], b["v"]))
+        row = {"n": n, "reps": reps, "steps": a["steps"], "same_final_state": same,
+               "skip_s": med(res["skip"], "seconds"), "full_s": med(res["full"], "seconds")}
+        row["saved"] = 1.0 - row["skip_s"] / row["full_s"]
+        out["rows"].append(row)
+        out["targets"].append(target(
+            6, f"quiet tail skipped: time saved, n = {n} (#19.2)", 100 * row["saved"], None,
+            unit="%", note=f"{row['skip_s']:.3g} s / {row['full_s']:.3g} s; same final bits: "
+                           f"{fmt(same)}"))
+    return out
+
+
+def section_long(args):
+    """One chain of n = 8192, alpha = 2, to the end (t_max 1e-3), kernel alone, one core."""
+    import batch
+    batch.warm_up()
+    n = 1024 if args.quick else 8192
+    log(f"long chain, n = {n} (load {loadavg()})")
+    r = kernel_run(n, t_max=1e-3)
+    row = {"n": n, "steps": r["steps"], "seconds": r["seconds"], "status": r["status"],
+           "sphere_steps_per_s": (r["steps"] + 1) * n / r["seconds"]}
+    return {"rows": [row], "targets": [target(
+        7, f"one chain, n = {n}, α = 2, to the end, kernel wall time (#19.3)", r["seconds"],
+        60.0 if n == 8192 else None, unit="s",
+        note=f"{r['steps']} steps, {row['sphere_steps_per_s']:.3g} sphere-steps/s")]}
 
 
 # --- 4. scaling -------------------------------------------------------------------------------
@@ -520,6 +600,23 @@ def section_sweep(args):
     return out
 
 
+def section_bridges(args):
+    """CapillaryBridges on Hertz-Mindlin vs ViscElCapMat, per step, N = 100, 1000, 4000."""
+    res = yade("bridges_bench.py", "--ns", *BRIDGES_NS, "--reps", 1 if args.quick else args.reps,
+               "--steps-per-n", 100000 if args.quick else 400000)
+    out = {"rows": [row for scene in res["scenes"].values() for row in scene.values()],
+           "targets": []}
+    for row in out["rows"]:
+        row.pop("runs", None)
+        if row["n"] >= 1000:
+            out["targets"].append(target(
+                6, f"CapillaryBridges + Hertz-Mindlin / YADE native, µs per step, N = {row['n']}, "
+                f"{row['scene']}", row["ratio_engine_native"], 2.0, unit="x",
+                note=f"{row['engine_us']:.4g} / {row['native_us']:.4g} µs; CPU "
+                     f"{row['ratio_engine_native_cpu']:.3g}x; Mindlin alone {row['mindlin_us']:.4g} µs"))
+    return out
+
+
 # --- report ------------------------------------------------------------------------------------
 
 def fmt(x, digits=3):
@@ -612,12 +709,30 @@ def markdown(results):
                              f"`{e['function']}` |")
     if "limit" in s:
         lines += ["", "Against the limit (ns per sphere-step, α = 2 to the end):", "",
-                  "| n | fast engine | C reference | numba reference | fast / reference | "
-                  "same final state |", "|---|---|---|---|---|---|"]
+                  "| n | fast engine | C reference | SIMD C reference | numba reference | "
+                  "fast / C | fast / SIMD | same final state |", "|---|---|---|---|---|---|---|---|"]
         for r in s["limit"]["rows"]:
             same = all(r["same_final_state_as_fast"].values())
             lines.append(f"| {r['n']} | {fmt(r['fast_ns'])} | {fmt(r.get('ref-c_ns'))} | "
-                         f"{fmt(r['ref-numba_ns'])} | {fmt(r['fast_over_ref'])} | {fmt(same)} |")
+                         f"{fmt(r.get('ref-simd_ns'))} | {fmt(r.get('ref-numba_ns'))} | "
+                         f"{fmt(r['fast_over_ref'])} | {fmt(r.get('fast_over_simd'))} | {fmt(same)} |")
+        rep = s["limit"].get("simd_vectorization_report") or []
+        if rep:
+            lines += ["", "gcc's vectorization report for reference_simd.c (-fopt-info-vec-optimized): "
+                      + "; ".join(rep)]
+    if "quiet" in s:
+        lines += ["", "The quiet tail (kernel alone, α = 2 to the end; spheres at rest ahead of the "
+                      "disturbance not evaluated, exact):", "",
+                  "| n | steps | skipping (s) | every sphere (s) | saved | same final state |",
+                  "|---|---|---|---|---|---|"]
+        for r in s["quiet"]["rows"]:
+            lines.append(f"| {r['n']} | {r['steps']} | {fmt(r['skip_s'])} | {fmt(r['full_s'])} | "
+                         f"{fmt(100 * r['saved'])} % | {fmt(r['same_final_state'])} |")
+    if "long" in s:
+        for r in s["long"]["rows"]:
+            lines += ["", f"Long chain: n = {r['n']}, α = 2, t_max = 1e-3 s, kernel alone on one "
+                          f"core: {fmt(r['seconds'])} s for {r['steps']} steps, "
+                          f"{fmt(r['sphere_steps_per_s'])} sphere-steps/s."]
     if "scaling" in s:
         sc = s["scaling"]
         lines += ["", f"Scaling (α = 2 to the end; YADE runs beyond n = {sc['yade_full_up_to']} "
@@ -654,6 +769,15 @@ def markdown(results):
                       f"{fmt(w['batch_runs_per_s'])} runs/s ({fmt(w['batch_kernel_s'])} s in the "
                       f"kernel, {fmt(w['batch_ns_per_sphere_step'])} ns per sphere-step; the rest "
                       f"is writing the run directories)."]
+    if "bridges" in s:
+        lines += ["", "3D capillary engine vs YADE native (µs per step):", "",
+                  "| scene | N | interactions | native | engine | Mindlin alone | own | ratio | "
+                  "ratio CPU | µs/interaction |", "|---|---|---|---|---|---|---|---|---|---|"]
+        for r in s["bridges"]["rows"]:
+            lines.append(f"| {r['scene']} | {r['n']} | {r['interactions']} | {fmt(r['native_us'])} | "
+                         f"{fmt(r['engine_us'])} | {fmt(r['mindlin_us'])} | {fmt(r['engine_own_us'])} | "
+                         f"{fmt(r['ratio_engine_native'])} | {fmt(r['ratio_engine_native_cpu'])} | "
+                         f"{fmt(r['python_us_per_interaction'])} |")
     for name, err in results.get("errors", {}).items():
         lines += ["", f"Section {name} failed: {err}"]
     return "\n".join(lines) + "\n"
@@ -698,8 +822,9 @@ def main(argv=None):
                "load": {}, "sections": {}, "errors": {}}
     t0 = time.perf_counter()
     runners = {"plugin": section_plugin, "fast": section_fast, "limit": section_limit,
+               "quiet": section_quiet, "long": section_long,
                "scaling": lambda a: section_scaling(a, results["sections"]),
-               "sweep": section_sweep}
+               "sweep": section_sweep, "bridges": section_bridges}
     for name in sections:
         results["load"][name] = loadavg()
         log(f"section {name} (load {results['load'][name]})")

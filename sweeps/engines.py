@@ -59,10 +59,10 @@ def command_engine(argv_of):
     return run
 
 
-def yade_script(script):
-    """An Engine.run: yade -n -x yade-scripts/<script> [options] per spec."""
+def yade_script(script, *extra):
+    """An Engine.run: yade -n -x yade-scripts/<script> [extra] [options] per spec."""
     return command_engine(lambda spec: ["yade", "-n", "-x", str(layout.ROOT / "yade-scripts" / script),
-                                        *options.to_argv(spec.params, spec.output)])
+                                        *extra, *options.to_argv(spec.params, spec.output)])
 
 
 def liggghts_script(model):
@@ -94,6 +94,7 @@ ENGINES = {e.name: e for e in (
     Engine("fast", _run_fast, batched=True),
     Engine("yade", yade_script("chain.py")),
     Engine("yade-native", yade_script("native_chain.py"), adapt=_native),
+    Engine("yade-mindlin", yade_script("chain.py", "--contact", "yade-mindlin")),
     Engine("liggghts", liggghts_script("washino"), adapt=_liggghts),
     Engine("liggghts-easo", liggghts_script("easo"), adapt=_liggghts),
 )}

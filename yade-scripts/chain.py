@@ -7,8 +7,10 @@
 n spheres on the x axis joined by liquid bridges, the ends fixed, bridge 1
 cut at t = 0; the fragmentation cascade is simulated until every intact
 bridge has collapsed (SPEC.md). Forces come from contact-laws/ through the
-plugin engine in bridge_engine.py. Exit status: 0 done, 1 output failed,
-2 bad input (one line on stderr, nothing written), 3 numerical failure.
+plugin engine in bridge_engine.py (--contact yade-mindlin: YADE's own
+Hertz-Mindlin contact with capillary_bridges.py, engine "yade-mindlin").
+Exit status: 0 done, 1 output failed, 2 bad input (one line on stderr,
+nothing written), 3 numerical failure.
 """
 import inspect
 import sys
@@ -28,7 +30,10 @@ import parameters  # noqa: E402
 import provenance  # noqa: E402
 import rundir  # noqa: E402
 import scene  # noqa: E402
+import capillary_bridges  # noqa: E402
+import options  # noqa: E402
 from bridge_engine import BridgeEngine  # noqa: E402
+from errors import ParameterError  # noqa: E402
 
 ENGINE = "yade"
 PROG = "yade -n -x yade-scripts/chain.py"
@@ -53,6 +58,15 @@ def start(params, derived, output, out, _prepared=None):
 
 
 def main(argv):
+    try:  # --contact hertz (default: the plugin) | yade-mindlin (YADE's Hertz-Mindlin)
+        argv, contact = capillary_bridges.contact_option(argv)
+    except ParameterError as exc:
+        options.fail(exc)
+        return 2
+    if contact == "yade-mindlin":
+        return command.main(argv, PROG, DESCRIPTION, capillary_bridges.ENGINE,
+                            capillary_bridges.start_chain,
+                            prepare=scene.require_absolute_positions)
     return command.main(argv, PROG, DESCRIPTION, ENGINE, start,
                         prepare=scene.require_absolute_positions)
 
