@@ -5,6 +5,9 @@ re-forming), both without event or snapshot buffers:
 
 - `run_c`: bench/reference.c, built here with gcc -O3 -march=native
   -ffp-contract=off (no FMA contraction: numpy's and numba's rounding);
+- `run_simd`: bench/reference_simd.c, the same step split into loops over the
+  bridges that gcc vectorizes (same flags; `build_simd` returns gcc's
+  -fopt-info-vec report too), with the fast engine's quiet tail;
 - `run_numba`: the same loop in numba on the project's own laws, compiled
   as the fast engine compiles them (kernel.cap_force and
   kernel.contact_force: inlined, numpy error model), the single source.
@@ -31,6 +34,8 @@ import parameters  # noqa: E402
 
 BENCH = Path(__file__).resolve().parent
 C_SOURCE = BENCH / "reference.c"
+SIMD_SOURCE = BENCH / "reference_simd.c"
+C_FLAGS = ["-O3", "-march=native", "-ffp-contract=off", "-shared", "-fPIC"]
 P_DT, P_TWO_R, P_S_R, P_CONTACT, P_MASS, P_RHO, P_DAMP, P_T_MAX, P_OVERLAP = range(9)
 N_PAR = 14  # + the five Bagheri coefficients c0..c4
 
@@ -59,6 +64,24 @@ def build_c(build_dir):
     fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * 11 + [ctypes.c_long, ctypes.c_void_p,
                                                               ctypes.c_long]
     return fn
+
+
+def build_simd(build_dir):
+    """Compile reference_simd.c into build_dir; returns (ctypes function, vectorization report).
+
+    The report is gcc's -fopt-info-vec-optimized (which loops were vectorized, how wide)."""
+    build_dir = Path(build_dir)
+    build_dir.mkdir(parents=True, exist_ok=True)
+    lib = build_dir / "libreference_simd.so"
+    proc = subprocess.run(["gcc", *C_FLAGS, "-fopt-info-vec-optimized", "-o", str(lib),
+                           str(SIMD_SOURCE), "-lm"], check=True, capture_output=True, text=True)
+    fn = ctypes.CDLL(str(lib)).reference_simd_run
+    fn.restype = ctypes.c_long
+    fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * 11 + [ctypes.c_long, ctypes.c_void_p,
+                                                              ctypes.c_long]
+    report = [line.replace(str(SIMD_SOURCE), SIMD_SOURCE.name).replace(": optimized: ", ": ")
+              for line in proc.stderr.splitlines() if "optimized" in line]
+    return fn, report
 
 
 def _state(p, d):
@@ -95,6 +118,11 @@ def run_c(fn, p, d, max_steps=1 << 40):
                ptr(st["front_t"]), ptr(st["rupture_t"]), ptr(st["eps"]), st["eps"].size,
                ptr(st["par"]), max_steps)
     return _result(steps, time.perf_counter() - t0, st)
+
+
+def run_simd(fn, p, d, max_steps=1 << 40):
+    """Run the SIMD C reference (from build_simd) on ChainParams p."""
+    return run_c(fn, p, d, max_steps)
 
 
 cap_force, contact_force = kernel.cap_force, kernel.contact_force

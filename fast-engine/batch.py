@@ -48,7 +48,7 @@ def pack(specs):
         potentials[c] = d.potential
         relative = p.positions == "displacements"
         ipar[c] = [d.law, p.front_criterion == "two-sided", p.reform_bridges,
-                   spec.output.snapshot_every, relative, p.end == "settled"]
+                   spec.output.snapshot_every, relative, p.end == "settled", 1]
         coeffs[c] = d.coeffs
         w = d.table.shape[1]
         tables[c, :, :w] = d.table
@@ -64,7 +64,7 @@ def pack(specs):
         front_t=np.full((eps.size, nb), np.nan), rupture_t=np.full(nb, np.nan),
         step=np.zeros(nc, dtype=np.int64), status=np.zeros(nc, dtype=np.int64),
         n_reformed=np.zeros(nc, dtype=np.int64), paper_end=np.full(nc, -1, dtype=np.int64),
-        work_s=np.zeros(nb_max), work_f=np.zeros(nb_max))
+        work_s=np.zeros(nb_max), work_f=np.zeros(nb_max), quiet=n - 1)
     return kernel.Chains(s_off, b_off, fpar, ipar, coeffs, tables, potentials, eps), state
 
 

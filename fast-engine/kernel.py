@@ -16,12 +16,20 @@ of truth. Many chains are integrated in one call (a batch); events and
 snapshots go to fixed-size buffers that the Python side flushes to disk
 between calls, so memory stays O(n) however long the run.
 
-Speed (none of it changes a value): error_model="numpy" (no ZeroDivision
-test before every division, IEEE results as numpy gives them) and the laws
-inlined; one pass over the bridges per step, with the events written in the
-order above (ruptures in the pass; re-forming, front and contact events,
-rare, by short extra passes on the steps that have some); one division per
-bridge for the front test, skipped while a force still equals its F(0).
+Speed (none of it changes a value; tests/test_perf_paths.py): error_model="numpy"
+(no ZeroDivision test before every division, IEEE results as numpy gives them)
+and the laws inlined; each step is a few loops over the bridges that the
+compiler vectorizes (gaps and guards; flags; the Bagheri force as a select;
+the intact mask; the leapfrog, branch-free since f == 0.0 adds +0.0 to a
+velocity that is never -0.0), on uint8 views of the bool arrays (numba's bool
+loads do not vectorize); ruptures, re-forming, contacts and their events only
+on the steps that have some, in the order above; the front test from the
+first bridge not reached at the last eps, one division per bridge only once
+its force has left F(0). The quiet tail (_quiet_start): with exact
+equilibrium the spheres ahead of the disturbance are bit-for-bit at rest and
+feel exactly 0.0; they and their bridges are not evaluated until their
+neighbour moves (never with --noise or --naive-spacing: their forces are not
+0.0). bench/reference_simd.c is the same step in C.
 """
 import hashlib
 import os
@@ -61,8 +69,9 @@ is_settled = numba.njit(inline="always", **OPTS)(chain_energy.settled)
 # The arrays of a batch of chains (sphere arrays concatenated, chain c's spheres at
 # s_off[c]:s_off[c+1], its bridges at b_off[c]:b_off[c+1]), as three records:
 Chains = namedtuple("Chains", "s_off b_off fpar ipar coeffs tables potentials eps")  # fixed
+# State.quiet: per chain, the first sphere of the quiet tail (n - 1: none; _quiet_start)
 State = namedtuple("State", "x v intact contact s_prev f0 reached front_t rupture_t "  # evolving
-                   "step status n_reformed paper_end work_s work_f")
+                   "step status n_reformed paper_end work_s work_f quiet")
 Buffers = namedtuple("Buffers", "ev_i ev_f snap_i snap_f snap_x snap_v")  # events, snapshots
 
 # chain status
@@ -74,8 +83,8 @@ CUT, RUPTURE, FRONT, CONTACT_START, CONTACT_END, REFORM = range(6)
  F_WORK, F_U_MIN, F_MARGIN) = range(14)
 N_FPAR = 14
 # per-chain int parameters (columns of `ipar`)
-I_LAW, I_TWO_SIDED, I_REFORM, I_SNAP_EVERY, I_DISPLACEMENTS, I_SETTLED = range(6)
-N_IPAR = 6
+I_LAW, I_TWO_SIDED, I_REFORM, I_SNAP_EVERY, I_DISPLACEMENTS, I_SETTLED, I_SKIP_QUIET = range(7)
+N_IPAR = 7  # I_SKIP_QUIET: 1 lets the kernel skip the quiet tail (exact; 0 only to measure it)
 
 
 @numba.njit(**OPTS)
@@ -118,6 +127,71 @@ def _snapshot(snap_i, snap_f, snap_x, snap_v, n_snap, n_rows, c, k, t, x, v, s0,
 
 
 @numba.njit(**OPTS)
+def _gaps(xc, S, m, displacements, gap, two_r, overlap_limit):
+    """S of bridges 0..m-1 from positions (or displacements); True if one is non-finite
+    or deeper than the overlap limit (the guards)."""
+    bad = False
+    if displacements:
+        for i in range(m):
+            s_i = (xc[i + 1] - xc[i]) + gap
+            S[i] = s_i
+            bad |= not ((abs(s_i) < np.inf) & (-s_i <= overlap_limit))
+    else:
+        for i in range(m):
+            s_i = xc[i + 1] - xc[i] - two_r
+            S[i] = s_i
+            bad |= not ((abs(s_i) < np.inf) & (-s_i <= overlap_limit))
+    return bad
+
+
+@numba.njit(**OPTS)
+def _bagheri_forces(S, force, m, ct, table, f_contact):
+    """The Bagheri force of bridges 0..m-1 as if intact (contact value for S <= 0).
+
+    Branch-free (a select), so the compiler vectorizes it; same operations as
+    capillary.separated_kernel, so the same bits.
+    """
+    for i in range(m):
+        s_i = S[i]
+        fb = cap_force(s_i, capillary.BAGHERI, ct, table)
+        force[i] = fb if s_i > 0 else f_contact
+
+
+@numba.njit(**OPTS)
+def _leapfrog(xc, vc, force, top, dt, mass):
+    """YADE's leapfrog on spheres 1..top-1: v += dt * (f / m); x += v * dt.
+
+    f == 0.0 adds +0.0 to a v that is never -0.0 (it starts +0.0 and a sum is -0.0
+    only if both terms are), so no test is needed: branch-free, vectorized.
+    """
+    for j in range(1, top):
+        vj = vc[j] + dt * ((force[j] - force[j - 1]) / mass)
+        vc[j] = vj
+        xc[j] = xc[j] + vj * dt
+
+
+@numba.njit(**OPTS)
+def _quiet_start(x, v, intact, S, force, s0, b0, n, s_r):
+    """First sphere q of the chain's quiet tail after the forces of step 0, or n - 1.
+
+    Sphere j (interior) belongs to it when it is at rest (v == 0), feels exactly 0.0
+    (force[j] - force[j - 1]) and its right bridge j is intact with 0 < S <= S_r, and
+    so does every sphere after it. Such a tail stays bit-for-bit at rest until its first
+    sphere feels a force: its bridges keep their gaps, hence their forces F(0) and
+    their states, so the kernel neither evaluates them nor moves the spheres (exact:
+    with --noise or --naive-spacing the forces are not 0.0 and the tail is empty).
+    """
+    q = n - 1
+    for j in range(n - 2, 0, -1):
+        if (v[s0 + j] == 0.0 and force[j] - force[j - 1] == 0.0 and intact[b0 + j]
+                and S[j] > 0.0 and S[j] <= s_r):
+            q = j
+        else:
+            break
+    return q
+
+
+@numba.njit(**OPTS)
 def advance(chains, state, buffers, max_steps):
     """Advance every running chain of the batch by up to `max_steps` steps.
 
@@ -128,7 +202,7 @@ def advance(chains, state, buffers, max_steps):
     """
     s_off, b_off, fpar, ipar, coeffs, tables, potentials, eps = chains
     (x, v, intact, contact, s_prev, f0, reached, front_t, rupture_t, step, status, n_reformed,
-     paper_end, work_s, work_f) = state
+     paper_end, work_s, work_f, quiet) = state
     ev_i, ev_f, snap_i, snap_f, snap_x, snap_v = buffers
     n_eps = eps.size
     last = n_eps - 1
@@ -150,11 +224,12 @@ def advance(chains, state, buffers, max_steps):
         n = s_off[c + 1] - s0
         nb = n - 1
         cc = coeffs[c]
+        # the coefficients as scalars: loads the compiler can hoist out of the bridge loop
+        ct = (cc[0], cc[1], cc[2], cc[3], cc[4], cc[5])
         table = tables[c]
         S = work_s[:nb]
         force = work_f[:nb]
         reform = ipar[c, I_REFORM] != 0
-        reformed = np.empty(nb if reform else 0, np.int64)  # bridges re-formed in a step
         dt = fpar[c, F_DT]
         two_r = fpar[c, F_TWO_R]
         s_r = fpar[c, F_S_R]
@@ -165,6 +240,7 @@ def advance(chains, state, buffers, max_steps):
         t_max = fpar[c, F_T_MAX]
         overlap_limit = fpar[c, F_OVERLAP]
         law = ipar[c, I_LAW]
+        bagheri = law == capillary.BAGHERI
         two_sided = ipar[c, I_TWO_SIDED] != 0
         snap_every = ipar[c, I_SNAP_EVERY]
         # --positions displacements: x holds u = x - j d, and S = (u[i+1] - u[i]) + S0
@@ -174,26 +250,33 @@ def advance(chains, state, buffers, max_steps):
         # --end settled: after the paper's stop, run on until no bridge can break any more
         settle = ipar[c, I_SETTLED] != 0
         unreached = 0  # bridges not reached at the last eps
+        first_unreached = nb  # with ascending eps, bridges before it need no front test
         for i in range(nb):
             if not reached[last, b0 + i]:
                 unreached += 1
+                first_unreached = min(first_unreached, i)
+        if not ascending:
+            first_unreached = 0
+        xc = x[s0:s0 + n]
+        vc = v[s0:s0 + n]
+        ic = intact[b0:b0 + nb]
+        cn = contact[b0:b0 + nb]
+        # the same bytes as uint8: flag loops on them vectorize (on numba's bools they do not)
+        icu = ic.view(np.uint8)
+        cnu = cn.view(np.uint8)
+        sp = s_prev[b0:b0 + nb]
+        f0c = f0[b0:b0 + nb]
         for _ in range(max_steps):
             if (n_ev + nb * (n_eps + 4) > ev_i.shape[0] or n_snap + 2 > snap_i.shape[0]
                     or n_rows + 2 * n > snap_x.size):
                 return n_ev, n_snap, n_rows
             k = step[c]
             t = k * dt
-            bad = False
-            if displacements:
-                for i in range(nb):
-                    S[i] = (x[s0 + i + 1] - x[s0 + i]) + gap
-                    bad |= not (np.isfinite(S[i]) and -S[i] <= overlap_limit)
-            else:
-                for i in range(nb):
-                    S[i] = x[s0 + i + 1] - x[s0 + i] - two_r
-                    bad |= not (np.isfinite(S[i]) and -S[i] <= overlap_limit)
-            if bad:  # the last offending bridge decides the status
-                for i in range(nb):
+            q = quiet[c]  # spheres q..n-2 at rest, bridges q+1.. untouched (_quiet_start)
+            m = min(nb, q + 1)  # bridges evaluated this step
+            # gaps, and flags over them (every loop below without a branch vectorizes)
+            if _gaps(xc, S, m, displacements, gap, two_r, overlap_limit):  # the last offending bridge decides the status
+                for i in range(m):
                     if not np.isfinite(S[i]):
                         status[c] = NONFINITE
                     elif -S[i] > overlap_limit:
@@ -201,85 +284,100 @@ def advance(chains, state, buffers, max_steps):
                 break
             if k == 0:
                 for i in range(nb):
-                    if not intact[b0 + i]:
+                    if not ic[i]:
                         n_ev = _event(ev_i, ev_f, n_ev, c, k, CUT, i, -1, 0.0,
                                       *_ends(x, s0, i, spacing, displacements))
-                    s_prev[b0 + i] = S[i]
-            front_active = unreached > 0
-            n_reform = 0
-            front_hit = False
-            contact_change = False
-            finished = True
-            for i in range(nb):
-                bi = b0 + i
+                    sp[i] = S[i]
+            breaking = np.uint8(0)
+            touching_any = np.uint8(0)
+            contact_change = np.uint8(0)
+            for i in range(m):
                 s_i = S[i]
-                fcap = cap_force(s_i, law, cc, table) if s_i > 0 else f_contact
-                if k == 0:
-                    f0[bi] = fcap
-                if intact[bi] and s_i > s_r:
-                    if k > 0:
-                        frac = (s_r - s_prev[bi]) / (s_i - s_prev[bi])
-                        rupture_t[bi] = (k - 1 + frac) * dt
-                    else:
-                        rupture_t[bi] = 0.0
-                    intact[bi] = False
-                    n_ev = _event(ev_i, ev_f, n_ev, c, k, RUPTURE, i, -1, rupture_t[bi],
-                                  *_ends(x, s0, i, spacing, displacements))
-                elif reform and not intact[bi] and s_i <= 0:
-                    intact[bi] = True
-                    n_reformed[c] += 1
-                    reformed[n_reform] = i
-                    n_reform += 1
-                if not intact[bi]:
-                    fcap = 0.0
-                if front_active and fcap != f0[bi] and not (ascending and reached[last, bi]):
-                    ratio = fcap / f0[bi]
-                    dev = abs(ratio - 1.0) if two_sided else abs(ratio) - 1.0
-                    if dev > eps_min:
-                        for e in range(n_eps):
-                            if not reached[e, bi] and dev > eps[e]:
-                                reached[e, bi] = True
-                                front_t[e, bi] = t
-                                front_hit = True
-                                if e == last:
-                                    unreached -= 1
-                touching = s_i <= 0
-                if touching != contact[bi]:
-                    contact_change = True
-                if touching:
-                    fcap = fcap + contact_force(-s_i, -(v[s0 + i + 1] - v[s0 + i]), rho, damp)
-                elif intact[bi]:
-                    finished = False
-                force[i] = fcap
-            for r in range(n_reform):  # after every rupture of the step
-                i = reformed[r]
-                n_ev = _event(ev_i, ev_f, n_ev, c, k, REFORM, i, -1, t,
-                              *_ends(x, s0, i, spacing, displacements))
-            if front_hit:  # events by eps, then bridge
-                for e in range(n_eps):
-                    for i in range(nb):
-                        if reached[e, b0 + i] and front_t[e, b0 + i] == t:
-                            n_ev = _event(ev_i, ev_f, n_ev, c, k, FRONT, i, e, t,
-                                          *_ends(x, s0, i, spacing, displacements))
-            if contact_change:
+                touches = np.uint8(s_i <= 0)
+                breaking |= icu[i] & np.uint8(s_i > s_r)
+                touching_any |= touches
+                contact_change |= touches ^ cnu[i]
+            # the capillary force of every bridge as if intact (contact value for S <= 0)
+            if bagheri:
+                _bagheri_forces(S, force, m, ct, table, f_contact)
+            else:
+                for i in range(m):
+                    s_i = S[i]
+                    force[i] = cap_force(s_i, law, cc, table) if s_i > 0 else f_contact
+            if k == 0:
                 for i in range(nb):
-                    bi = b0 + i
+                    f0c[i] = force[i]
+            if breaking != 0:  # rupture: the first step with S > S_r; time interpolated in the step
+                for i in range(m):
+                    s_i = S[i]
+                    if ic[i] and s_i > s_r:
+                        if k > 0:
+                            frac = (s_r - sp[i]) / (s_i - sp[i])
+                            rupture_t[b0 + i] = (k - 1 + frac) * dt
+                        else:
+                            rupture_t[b0 + i] = 0.0
+                        ic[i] = False
+                        n_ev = _event(ev_i, ev_f, n_ev, c, k, RUPTURE, i, -1, rupture_t[b0 + i],
+                                      *_ends(x, s0, i, spacing, displacements))
+            if reform and touching_any != 0:  # after every rupture of the step
+                for i in range(m):
+                    if not ic[i] and S[i] <= 0:
+                        ic[i] = True
+                        n_reformed[c] += 1
+                        n_ev = _event(ev_i, ev_f, n_ev, c, k, REFORM, i, -1, t,
+                                      *_ends(x, s0, i, spacing, displacements))
+            stretched = np.uint8(m < nb)  # the quiet bridges are intact and stretched
+            for i in range(m):
+                intact_i = icu[i]
+                force[i] = force[i] if intact_i != 0 else 0.0
+                stretched |= intact_i & np.uint8(S[i] > 0)
+            if unreached > 0:  # the front, for every eps
+                front_hit = False
+                for i in range(first_unreached, m):
+                    fcap = force[i]
+                    if fcap != f0c[i] and not (ascending and reached[last, b0 + i]):
+                        ratio = fcap / f0c[i]
+                        dev = abs(ratio - 1.0) if two_sided else abs(ratio) - 1.0
+                        if dev > eps_min:
+                            for e in range(n_eps):
+                                if not reached[e, b0 + i] and dev > eps[e]:
+                                    reached[e, b0 + i] = True
+                                    front_t[e, b0 + i] = t
+                                    front_hit = True
+                                    if e == last:
+                                        unreached -= 1
+                if ascending:
+                    while first_unreached < nb and reached[last, b0 + first_unreached]:
+                        first_unreached += 1
+                if front_hit:  # events by eps, then bridge
+                    for e in range(n_eps):
+                        for i in range(m):
+                            if reached[e, b0 + i] and front_t[e, b0 + i] == t:
+                                n_ev = _event(ev_i, ev_f, n_ev, c, k, FRONT, i, e, t,
+                                              *_ends(x, s0, i, spacing, displacements))
+            if touching_any != 0:  # clipped Hertz force on the bridges in contact
+                for i in range(m):
+                    s_i = S[i]
+                    if s_i <= 0:
+                        force[i] = force[i] + contact_force(-s_i, -(vc[i + 1] - vc[i]), rho, damp)
+            if contact_change != 0:
+                for i in range(m):
                     touching = S[i] <= 0
-                    if touching != contact[bi]:
-                        contact[bi] = touching
+                    if touching != cn[i]:
+                        cn[i] = touching
                         n_ev = _event(ev_i, ev_f, n_ev, c, k,
                                       CONTACT_START if touching else CONTACT_END, i, -1, t,
                                       *_ends(x, s0, i, spacing, displacements))
             if k % snap_every == 0:
                 n_snap, n_rows = _snapshot(snap_i, snap_f, snap_x, snap_v, n_snap, n_rows, c, k,
                                            t, x, v, s0, n, spacing, displacements)
+            finished = stretched == 0
             if finished and paper_end[c] < 0:
                 paper_end[c] = k
             done = finished
             if settle:
                 done = paper_end[c] >= 0 and is_settled(
-                    energy_of(S, v[s0:s0 + n], intact[b0:b0 + nb], mass, rho, f_contact,
-                              potentials[c], s_r),
+                    energy_of(S, vc, ic, mass, rho, f_contact, potentials[c], s_r),
                     fpar[c, F_WORK], fpar[c, F_U_MIN], nb, fpar[c, F_MARGIN])
             if done or t >= t_max:
                 status[c] = (SETTLED if settle else COLLAPSED) if done else TIME_LIMIT
@@ -287,12 +385,12 @@ def advance(chains, state, buffers, max_steps):
                     n_snap, n_rows = _snapshot(snap_i, snap_f, snap_x, snap_v, n_snap, n_rows, c,
                                                k, t, x, v, s0, n, spacing, displacements)
                 break
-            for j in range(1, n - 1):
-                f = force[j] - force[j - 1]
-                if f != 0.0:
-                    v[s0 + j] = v[s0 + j] + dt * (f / mass)
-                x[s0 + j] = x[s0 + j] + v[s0 + j] * dt
-            for i in range(nb):
-                s_prev[b0 + i] = S[i]
+            if k == 0 and ipar[c, I_SKIP_QUIET] != 0:
+                quiet[c] = q = _quiet_start(x, v, intact, S, force, s0, b0, n, s_r)
+            _leapfrog(xc, vc, force, min(n - 1, q + 1), dt, mass)  # the quiet spheres stay
+            if q < n - 1 and vc[q] != 0.0:
+                quiet[c] = q + 1
+            for i in range(m):
+                sp[i] = S[i]
             step[c] = k + 1
     return n_ev, n_snap, n_rows

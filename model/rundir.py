@@ -16,6 +16,7 @@ detected. Sphere and bridge indices are 1-based as in the paper: bridge i
 joins spheres i and i+1.
 """
 import errno
+import functools
 import gzip
 import hashlib
 import io
@@ -165,6 +166,11 @@ def summary_digest(summary):
     return hashlib.sha256(json.dumps(body, sort_keys=True, allow_nan=False).encode()).hexdigest()
 
 
+@functools.lru_cache(maxsize=64)
+def _sphere_numbers(n):
+    return tuple(str(i) for i in range(1, n + 1))
+
+
 def _fmt(x):
     return "" if x is None else repr(float(x))
 
@@ -253,10 +259,13 @@ class RunWriter:
                            f"{_fmt(x_left)},{_fmt(x_right)}\n")
 
     def snapshot(self, step, t, x, v):
+        """Rows `step,t,sphere,x,v` of every sphere; numbers as repr (shortest round trip).
+        repr of a list of floats is the repr of each, computed in C: one call per array."""
         head = f"{step},{_fmt(t)},"
-        self._snap.write("".join(f"{head}{i},{a!r},{b!r}\n" for i, (a, b)
-                                 in enumerate(zip(np.asarray(x, float).tolist(),
-                                                  np.asarray(v, float).tolist()), start=1)))
+        xs = repr(np.asarray(x, float).tolist())[1:-1].split(", ")
+        vs = repr(np.asarray(v, float).tolist())[1:-1].split(", ")
+        self._snap.write(head + ("\n" + head).join(map(",".join, zip(_sphere_numbers(len(xs)),
+                                                                        xs, vs))) + "\n")
 
     def _close_streams(self):
         for f in (self._events, self._snap, self._snap_raw):
