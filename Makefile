@@ -93,6 +93,9 @@ report: deps  ## comparison report: report/index.html (self-contained) + report/
 report-check:  ## load report/index.html in headless Chromium: no console errors, not blank
 	$(PY) postprocess/check_report.py --page report/index.html
 
+theory: deps  ## front velocity in the long-chain limit (about 3 min on 2 cores, resumable): results/theory*.csv, figures/theory_*.png
+	$(PY) postprocess/front_study.py --jobs $(or $(JOBS),$(NPROC))
+
 bridges-example: deps  ## the 3D wet agglomerate (runs/wet-agglomerate) and its picture
 	$(YADE) -n -x yade-scripts/examples/wet_agglomerate.py $(ARGS)
 	$(PY) yade-scripts/examples/plot_wet_agglomerate.py runs/wet-agglomerate

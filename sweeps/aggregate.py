@@ -56,7 +56,7 @@ def rebuild(name, root=RUNS_ROOT, results=layout.RESULTS, points=None, names=Non
     df = pd.DataFrame(rows)
     if len(df):
         keys = [c for c in ("engine", "capillary", "rupture", "front_criterion", "reform_bridges",
-                            "n", "alpha_requested", "dt", "noise", "seed", "theta_deg", "volume")
+                            "positions", "end", "n", "alpha_requested", "dt", "noise", "seed", "theta_deg", "volume")
                 if c in df]
         df = df.sort_values(keys + ["run"], kind="stable").reset_index(drop=True)
     Path(results).mkdir(parents=True, exist_ok=True)

@@ -7,10 +7,17 @@ sweep machinery and returns the aggregate table.
 from dataclasses import dataclass, field
 
 import grids
+import parameters
 
 MODEL_ALPHAS = "1.01 1.03 1.05 1.08 1.1 1.12 1.15 1.18 1.2 1.25 1.3 1.4 1.5 1.75 2 2.5 3 3.5 4"
 TINY_ALPHAS = "1.01 1.1 1.15 1.2 1.25 1.5 2 2.5 3"
 NOISE_AMPLITUDES = "1e-18 1e-15 1e-12 1e-9"
+# the front velocity in the long-chain limit (postprocess/front_study.py, docs/front-theory.md):
+# t_max reaches past the slowest front of the longest chain; one snapshot at each end only
+FRONT_ALPHAS = "1.01 1.05 1.1 1.15 1.2 1.3 1.5 2 3 4.5"
+FRONT_POSITIONS = "absolute displacements"
+FRONT_FIXED = {"t_max": "1e-3", "snapshot_every": "100000000"}
+FRONT_DT_HALF = repr(parameters.derive(parameters.make()).dt / 2)  # half the default step
 
 
 @dataclass(frozen=True)
@@ -59,6 +66,26 @@ STUDIES = {s.name: s for s in [
     Study("noise-free", "the noise study's reference: the same chains without noise",
           {"n": "16 32 64 128 256 512", "alpha": "1.5"},
           tiny_axes={"n": "16", "alpha": "1.5"}),
+    # the long-chain limit of the front velocity; n = 2048 is a study of its own so that its
+    # heavy chains are spread over the workers (batches never mix chain lengths)
+    Study("front-ladder", "front velocity against chain length, n = 32 ... 1024, with "
+          "absolute positions (as YADE) and with displacements (sub-ulp motion kept)",
+          {"positions": FRONT_POSITIONS, "alpha": FRONT_ALPHAS, "n": "32 64 128 256 512 1024"},
+          fixed=FRONT_FIXED,
+          tiny_axes={"positions": FRONT_POSITIONS, "alpha": "1.05 2", "n": "16 32"}),
+    Study("front-long", "the longest chains of the front-velocity ladder, n = 2048",
+          {"positions": FRONT_POSITIONS, "alpha": FRONT_ALPHAS, "n": "2048"},
+          fixed=FRONT_FIXED,
+          tiny_axes={"positions": FRONT_POSITIONS, "alpha": "1.05 2", "n": "64"}),
+    Study("front-dt", "time-step check of the longest chains: n = 2048 again at dt/2",
+          {"positions": FRONT_POSITIONS, "alpha": "1.05 1.2 2", "n": "2048"},
+          fixed=dict(FRONT_FIXED, dt=FRONT_DT_HALF),
+          tiny_axes={"positions": FRONT_POSITIONS, "alpha": "2", "n": "64"}),
+    Study("front-crossover", "pushed or pulled: fine alpha scans across the switch near "
+          "alpha = 1.19 and towards the paper's largest alpha (displacement positions)",
+          {"alpha": "1.17:1.2:0.002 3.5 4 4.25:4.5:0.05", "n": "256 512"},
+          fixed=dict(FRONT_FIXED, positions="displacements"),
+          tiny_axes={"alpha": "1.15 1.2", "n": "32"}),
 ]}
 
 

@@ -25,6 +25,7 @@ from report import build, check, claims, sources
 SCRIPT = str(ROOT / "postprocess" / "make_report.py")
 CHECK = str(ROOT / "postprocess" / "check_report.py")
 SECTIONS = [("claims", "1. Paper claims, checked"), ("models", "2. Capillary model comparison"),
+            ("theory", "2b. Front velocity: theory and the long-chain limit"),
             ("native", "3. Plain YADE, configured"), ("engines", "4. Engines"),
             ("numerics", "5. Numerics"), ("contact", "6. Contact"),
             ("provenance", "7. Parameters and provenance")]
@@ -71,7 +72,7 @@ def test_sections_share_one_interface():
     """The builder iterates one ordered list of modules, each with build(ctx) -> Section."""
     import inspect
     names = [m.__name__.rsplit(".", 1)[-1] for m in build.SECTIONS]
-    assert names == ["paper", "models", "native", "engines", "numerics", "contact",
+    assert names == ["paper", "models", "theory", "native", "engines", "numerics", "contact",
                      "provenance"]
     for module in build.SECTIONS:
         assert list(inspect.signature(module.build).parameters) == ["ctx"], module.__name__
@@ -133,6 +134,9 @@ def test_every_claim_number_recomputed_from_its_csv(tiny):
     assert len(doc["robustness"]) >= 6
     for r in doc["robustness"]:
         _recompute(r, out)
+    assert doc["long_chain"]
+    for r in doc["long_chain"]:
+        _recompute(r, out)
 
 
 def test_claim_numbers_shown_on_the_page(tiny):
@@ -179,7 +183,7 @@ def test_page_in_headless_chromium(tiny):
     out, _, _ = tiny
     res = check.check_page(out / "index.html", out / "screenshot.png", timeout=90)
     assert res["ok"], res["problems"]
-    assert res["images"] >= 10 and len(res["sections"]) == 7
+    assert res["images"] >= 10 and len(res["sections"]) == len(SECTIONS)
     assert res["screenshot_nonwhite"] > check.MIN_NONWHITE
     proc = run_cmd([PY, CHECK, "--page", str(out / "index.html"), "--screenshot",
                     str(out / "screenshot.png")], timeout=120)

@@ -11,7 +11,7 @@ import paper_figures
 import provenance  # model/provenance.py
 import rundir
 
-from . import claims, contact, engines, models, native, numerics, paper
+from . import claims, contact, engines, models, native, numerics, paper, theory
 from . import provenance as provenance_section
 from .context import Context, log
 from .document import Items, Paragraph, render_html, render_md
@@ -19,7 +19,7 @@ from .document import Items, Paragraph, render_html, render_md
 TITLE = "Cascade crack in a chain of beads: model comparison report"
 MARKER = ".report-dir"      # marks a directory the builder made (safe to replace)
 # the sections in page order: each module's build(ctx) returns a document.Section
-SECTIONS = (paper, models, native, engines, numerics, contact, provenance_section)
+SECTIONS = (paper, models, theory, native, engines, numerics, contact, provenance_section)
 
 
 def check_out(out):
