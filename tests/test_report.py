@@ -25,10 +25,11 @@ from report import build, check, claims, sources
 SCRIPT = str(ROOT / "postprocess" / "make_report.py")
 CHECK = str(ROOT / "postprocess" / "check_report.py")
 SECTIONS = [("claims", "1. Paper claims, checked"), ("models", "2. Capillary model comparison"),
+            ("native", "3. Plain YADE, configured"), ("contact", "4. Contact"),
             ("theory", "2b. Front velocity: theory and the long-chain limit"),
-            ("native", "3. Plain YADE, configured"), ("engines", "4. Engines"),
-            ("numerics", "5. Numerics"), ("contact", "6. Contact"),
-            ("provenance", "7. Parameters and provenance")]
+            ("engines", "Appendix A. Engines"), ("numerics", "Appendix B. Numerics"),
+            ("appendix", "Appendix C. Every number of the claims"),
+            ("provenance", "Appendix D. Parameters, command line and provenance")]
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
@@ -72,8 +73,8 @@ def test_sections_share_one_interface():
     """The builder iterates one ordered list of modules, each with build(ctx) -> Section."""
     import inspect
     names = [m.__name__.rsplit(".", 1)[-1] for m in build.SECTIONS]
-    assert names == ["paper", "models", "theory", "native", "engines", "numerics", "contact",
-                     "provenance"]
+    assert names == ["paper", "models", "native", "contact", "theory", "engines", "numerics",
+                     "appendix", "provenance"]
     for module in build.SECTIONS:
         assert list(inspect.signature(module.build).parameters) == ["ctx"], module.__name__
 
@@ -126,7 +127,7 @@ def _recompute(block, out):
 def test_every_claim_number_recomputed_from_its_csv(tiny):
     out, _, _ = tiny
     doc = _claims(out)
-    assert [c["id"] for c in doc["claims"]] == ["C1", "C2", "C3", "C4"]
+    assert [c["id"] for c in doc["claims"]] == ["C1", "C2", "C3", "C4", "C5"]
     for c in doc["claims"]:
         assert c["numbers"] and c["tests"] and c["figure"]
         assert c["verdict"] in ("holds", "partly", "does not hold", "not testable")
@@ -137,6 +138,70 @@ def test_every_claim_number_recomputed_from_its_csv(tiny):
     assert doc["long_chain"]
     for r in doc["long_chain"]:
         _recompute(r, out)
+    for key in ("sensitivity", "end_rule", "dissipation"):
+        assert doc[key], key
+        for r in doc[key]:
+            _recompute(r, out)
+
+
+def test_sensitivity_variants(tiny):
+    """Each threshold variant recomputed: same numbers as the claim, its own threshold."""
+    out, _, _ = tiny
+    doc = _claims(out)
+    ids = [c["id"] for c in doc["sensitivity"]]
+    assert ids == ["C1[α≤1.12]", "C1[α≤1.15]", "C2[R²≥0.9]", "C2[R²≥0.95]", "C2[R²≥0.99]",
+                   "C4[tol=0.03]", "C4[tol=0.05]", "C4[tol=0.08]"]
+    main = {c["id"]: c for c in doc["claims"]}
+    by = {c["id"]: c for c in doc["sensitivity"]}
+    assert by["C2[R²≥0.95]"]["verdict"] == main["C2"]["verdict"]
+    assert by["C4[tol=0.03]"]["verdict"] == main["C4"]["verdict"]
+    assert by["C1[α≤1.15]"]["verdict"] == main["C1"]["verdict"]
+    r2 = next(q["value"] for q in main["C2"]["numbers"] if q["id"] == "C2.r2")
+    for t in (0.9, 0.95, 0.99):
+        test = next(x for x in by[f"C2[R²≥{t:g}]"]["tests"] if x["number"] == "C2.r2")
+        assert test["threshold"] == t and test["passed"] == (r2 >= t)
+    off = next(q["value"] for q in main["C4"]["numbers"] if q["id"] == "C4.offset")
+    for t in (0.03, 0.05, 0.08):
+        test = next(x for x in by[f"C4[tol={t:g}]"]["tests"] if x["number"] == "C4.offset")
+        assert test["passed"] == (off <= t)
+
+
+def test_end_rule_table(tiny):
+    """data/end_rules.csv: settled runs at n = 32, paper-rule fragments as the study's."""
+    out, _, _ = tiny
+    df = pd.read_csv(out / "data" / "end_rules.csv")
+    assert (df["n"] == 32).all() and (df["ended_by"] == "settled").all()
+    assert (df["paper_rule_as_study"] == 1).all()
+    changed = df["paper_fragment_lengths"] != df["settled_fragment_lengths"]
+    assert (changed.astype(int) == df["changed"]).all()
+    same = df[df["changed"] == 0]
+    assert (same["paper_first_fragment_length"] == same["settled_first_fragment_length"]).all()
+    page = (out / "index.html").read_text()
+    assert "the paper&#x27;s rule" in page or "the paper's rule" in page
+
+
+def test_summary_is_prose(tiny):
+    out, _, _ = tiny
+    md = (out / "report.md").read_text()
+    head = md.split("\n## ")[0]
+    assert "**In short.**" in head and "includegraphics" in head and "3.218" in head
+    assert "leapfrog" in head and "24 significant bits" in head
+    assert not re.search(r"\bC\d\.\w+", head), "test ids in the summary"
+    assert "(1)–(3)" not in head
+
+
+def test_restitution_conventions():
+    from report import contact
+    num = contact.numbers()
+    assert num["e_paper_A"] == pytest.approx(0.441, abs=1e-3)
+    assert num["e_unclipped"] == pytest.approx(0.391, abs=1e-3)
+    assert num["A_for_0.3"] == pytest.approx(4.15e-9, rel=1e-2)
+
+
+def test_provenance_says_dirty_or_clean(tiny):
+    out, _, _ = tiny
+    md = (out / "report.md").read_text()
+    assert "Working tree: **clean**" in md or "Working tree: **dirty**" in md
 
 
 def test_claim_numbers_shown_on_the_page(tiny):
@@ -161,8 +226,11 @@ def test_some_numbers_by_hand(tiny):
     assert vals["C4.vmin"] == pytest.approx(d[col].min())
     assert vals["C4.alpha_min"] == pytest.approx(d.loc[d[col].idxmin(), "alpha"])
     sel = df[df["first_fragment_length"] <= 0.5 * (df["n"] - 1)]
-    b, _ = np.polyfit(sel["alpha"], np.log(sel["first_fragment_length"]), 1)
+    per = sel.groupby("alpha_requested").agg(alpha=("alpha", "median"),
+                                             L1=("first_fragment_length", "median"))
+    b, _ = np.polyfit(per["alpha"], np.log(per["L1"]), 1)
     assert vals["C2.b"] == pytest.approx(b)
+    assert vals["C2.points"] == len(per)
 
 
 def test_data_rows_are_the_studies_rows(tiny):

@@ -94,9 +94,9 @@ def Q(qid, label, unit, fmt=".4g", note="", **source):
 
 # --- the four claims ---------------------------------------------------------------------------
 
-def claim_dimers(file, ns):
-    """For alpha <~ 1.15 about half the bridges break (dimers), independent of n."""
-    a = PAPER_DIMER_ALPHA
+def claim_dimers(file, ns, a=PAPER_DIMER_ALPHA):
+    """For alpha <~ a (the paper: 1.15) about half the bridges break (dimers), independent
+    of n."""
     qs = [Q("C1.nondimer", f"runs with α ≤ {a} whose first fragment is not 2 (all n)", "",
             ".0f", file=file, column="first_fragment_length", agg="count",
             query=f"alpha_requested <= {a} and first_fragment_length != 2"),
@@ -129,24 +129,48 @@ def claim_dimers(file, ns):
                  qs, tests, figure="fig3_broken_fraction")
 
 
-def claim_exponential(file):
-    """The first fragment grows nearly exponentially with alpha, independent of n."""
-    sel = "first_fragment_length <= 0.5 * (n - 1)"
+FIT_SELECTION = "first_fragment_length <= 0.5 * (n - 1)"
+
+
+def per_alpha_table(df):
+    """One row per requested α for the fit of C2: the runs with L1 ≤ (n − 1)/2 (clear of
+    the cap L1 = n − 1), their median effective α and median L1 over n, how many n."""
+    sel = df.query(FIT_SELECTION, engine="python")
+    rows = []
+    for a, g in sel.groupby("alpha_requested"):
+        rows.append({"alpha_requested": a, "alpha": float(g["alpha"].median()),
+                     "first_fragment_length": float(g["first_fragment_length"].median()),
+                     "n_count": int(g["n"].nunique()),
+                     "same_for_every_n": int(g["first_fragment_length"].nunique() == 1)})
+    import pandas as pd
+    return pd.DataFrame(rows, columns=["alpha_requested", "alpha", "first_fragment_length",
+                                       "n_count", "same_for_every_n"])
+
+
+def claim_exponential(file, per_alpha=None, r2_min=0.95):
+    """The first fragment grows nearly exponentially with alpha, independent of n.
+
+    per_alpha: the table of per_alpha_table (one point per α) the fit uses; None: the
+    runs of `file` themselves (one point per run)."""
+    sel = FIT_SELECTION
     split = 1.5
-    qs = [Q("C2.a", "a of the fit L1 = a·exp(b α)", "", ".3f", file=file,
-            column="first_fragment_length", agg="expfit_a", x="alpha", query=sel),
-          Q("C2.b", "b of the fit", "", ".3f", file=file, column="first_fragment_length",
-            agg="expfit_b", x="alpha", query=sel),
-          Q("C2.r2", "R² of ln L1 against α", "", ".3f", file=file,
-            column="first_fragment_length", agg="expfit_r2", x="alpha", query=sel),
-          Q("C2.points", "runs fitted (L1 ≤ (n − 1)/2, clear of the cap L1 = n − 1)", "", ".0f",
-            file=file, column="first_fragment_length", agg="count", query=sel),
-          Q("C2.b_low", f"b fitted on α ≤ {split} only", "", ".3f", file=file,
-            column="first_fragment_length", agg="expfit_b", x="alpha",
-            query=f"{sel} and alpha_requested <= {split}"),
-          Q("C2.b_high", f"b fitted on α > {split} only", "", ".3f", file=file,
-            column="first_fragment_length", agg="expfit_b", x="alpha",
-            query=f"{sel} and alpha_requested > {split}"),
+    fit = dict(file=per_alpha, column="first_fragment_length", x="alpha") if per_alpha \
+        else dict(file=file, column="first_fragment_length", x="alpha", query=sel)
+    fq = fit.get("query")
+
+    def fitq(extra):
+        return {**fit, "query": f"{fq} and {extra}" if fq else extra}
+    qs = [Q("C2.a", "a of the fit L1 = a·exp(b α), one point per α (median L1 over n)", "",
+            ".3f", agg="expfit_a", **fit),
+          Q("C2.b", "b of the fit", "", ".3f", agg="expfit_b", **fit),
+          Q("C2.r2", "R² of ln L1 against α (coefficient of determination of the fit)", "",
+            ".3f", agg="expfit_r2", **fit),
+          Q("C2.points", "points fitted (α with L1 ≤ (n − 1)/2, clear of the cap L1 = n − 1)",
+            "", ".0f", agg="count", **fit),
+          Q("C2.b_low", f"b fitted on α ≤ {split} only", "", ".3f", agg="expfit_b",
+            **fitq(f"alpha_requested <= {split}")),
+          Q("C2.b_high", f"b fitted on α > {split} only", "", ".3f", agg="expfit_b",
+            **fitq(f"alpha_requested > {split}")),
           Q("C2.b_ratio", "ratio of the two slopes (low / high)", "", ".3g",
             derived="ratio", of=["C2.b_low", "C2.b_high"]),
           Q("C2.b_logratio", "|ln| of that ratio", "", ".3g",
@@ -154,7 +178,8 @@ def claim_exponential(file):
           Q("C2.agree", "fraction of α (with fitted runs of ≥ 2 n) at which every n has the "
             "same L1", "", ".3f", file=file, column="first_fragment_length", agg="all_equal",
             group_by="alpha_requested", query=sel)]
-    tests = [Test("nearly exponential: R² of ln L1 against α ≥ 0.95", "C2.r2", ">=", 0.95),
+    tests = [Test(f"nearly exponential: R² of ln L1 against α ≥ {r2_min:g}", "C2.r2", ">=",
+                  r2_min),
              Test("one exponential: slopes below and above α = 1.5 agree within a factor 2 "
                   "(|ln ratio| ≤ ln 2)", "C2.b_logratio", "<=", round(math.log(2), 4)),
              Test("independent of n: same L1 for every n at ≥ 90 % of the shared α",
@@ -184,7 +209,7 @@ def claim_broken_fraction(file, ns):
                  figure="fig3_broken_fraction")
 
 
-def claim_front(file, n=FRONT_N, eps=FRONT_EPS_DEFAULT, alpha_min=None):
+def claim_front(file, n=FRONT_N, eps=FRONT_EPS_DEFAULT, alpha_min=None, tol=0.03):
     """Front velocity falls from alpha = 2 down to ~1.12 and rises sharply below.
 
     alpha_min: the alpha of the minimum (computed first, see check_claims), put
@@ -209,8 +234,8 @@ def claim_front(file, n=FRONT_N, eps=FRONT_EPS_DEFAULT, alpha_min=None):
             query=f"n == {n} and first_fragment_length == 2"),
           Q("C4.dimer_alpha_min", "its α", "", ".3g", file=file, column=col, agg="argmin",
             query=f"n == {n} and first_fragment_length == 2", **{"return": "alpha"})]
-    tests = [Test(f"minimum near {PAPER_FRONT_MINIMUM}: |α_min − {PAPER_FRONT_MINIMUM}| ≤ 0.03",
-                  "C4.offset", "<=", 0.03),
+    tests = [Test(f"minimum near {PAPER_FRONT_MINIMUM}: |α_min − {PAPER_FRONT_MINIMUM}| ≤ "
+                  f"{tol:g}", "C4.offset", "<=", tol),
              Test("rises sharply below: v(α ≤ 1.10) / v_min ≥ 1.2", "C4.rise", ">=", 1.2)]
     if alpha_min is not None and math.isfinite(alpha_min):
         qs.append(Q("C4.falls", f"Spearman ρ(α, v) for α_min ≤ α ≤ 2 (α_min = {alpha_min:.6g})",
@@ -223,12 +248,76 @@ def claim_front(file, n=FRONT_N, eps=FRONT_EPS_DEFAULT, alpha_min=None):
                  qs, tests, figure="fig4_front_velocity")
 
 
-def check_claims(file, base, ns):
-    """The four claims evaluated on the paper table `file` (relative to `base`)."""
-    claims = [claim_dimers(file, ns), claim_exponential(file), claim_broken_fraction(file, ns)]
+def check_claims(file, base, ns, per_alpha=None):
+    """The four claims evaluated on the paper table `file` (relative to `base`);
+    per_alpha: the one-point-per-α table of C2's fit (see claim_exponential)."""
+    claims = [claim_dimers(file, ns), claim_exponential(file, per_alpha),
+              claim_broken_fraction(file, ns)]
     front = claim_front(file).evaluate(base)
     claims.append(claim_front(file, alpha_min=front.values.get("C4.alpha_min")))
     return [c.evaluate(base) for c in claims]
+
+
+# --- C5: initial noise -------------------------------------------------------------------------
+
+THERMAL_NOISE = 1e-10       # m: thermal motion of a micro-sphere, order of magnitude
+NOISE_CLAIM_N = 256         # the paper's longest chain
+
+
+def claim_noise(file, amplitudes):
+    """The paper: 'validity verified for all results'; here: up to which n the cut, not an
+    initial displacement noise of amplitude A, decides the outcome. `file`: one row per
+    amplitude (columns noise, longest_decided_n, first_undecided_n, n_max_tested);
+    amplitudes: those of the table (floats)."""
+    qs, tests = [], []
+    small = min(amplitudes)
+    below = [a for a in amplitudes if a <= THERMAL_NOISE]
+    above = [a for a in amplitudes if a >= THERMAL_NOISE]
+    picks = [("small", small)]
+    if below and max(below) != small:
+        picks.append(("thermal_low", max(below)))
+    if above:
+        picks.append(("thermal_high", min(above)))
+    for key, a in picks:
+        qs.append(Q(f"C5.n_ok_{key}", f"longest n whose outcome the cut decides, noise "
+                    f"amplitude {a:g} m", "", ".0f", file=file, column="longest_decided_n",
+                    agg="first", query=f"noise == {a!r}"))
+        qs.append(Q(f"C5.n_bad_{key}", f"smallest n at which the noise ({a:g} m) decides "
+                    "some seed", "", ".0f", file=file, column="first_undecided_n",
+                    agg="first", query=f"noise == {a!r}"))
+    tests.append(Test(f"valid for the paper's chains: a noise of {small:g} m leaves the outcome "
+                      f"to the cut up to n = {NOISE_CLAIM_N}", "C5.n_ok_small", ">=",
+                      NOISE_CLAIM_N))
+    for key, a in picks[1:]:
+        tests.append(Test(f"valid at thermal noise: a noise of {a:g} m leaves the outcome to "
+                          f"the cut up to n = {NOISE_CLAIM_N}", f"C5.n_ok_{key}", ">=",
+                          NOISE_CLAIM_N))
+    return Claim("C5", "“validity verified for all results”: the outcome is decided by the "
+                 "cut, not by the initial state, for every n up to 256", qs, tests,
+                 figure="numerics_noise")
+
+
+# --- sensitivity of the verdicts to their thresholds --------------------------------------------
+
+def sensitivity(file, base, ns, per_alpha, alpha_min):
+    """[(claim id, what is varied, value, Claim evaluated)] for the thresholds the verdicts
+    depend on: C1's dimer boundary, C2's R² threshold, C4's tolerance around 1.12."""
+    out = []
+    for a in (1.12, PAPER_DIMER_ALPHA):
+        c = claim_dimers(file, ns, a=a)
+        c.id = f"C1[α≤{a:g}]"
+        out.append(("C1", "dimer boundary α", f"{a:g}", c))
+    for r2 in (0.90, 0.95, 0.99):
+        c = claim_exponential(file, per_alpha, r2_min=r2)
+        c.id = f"C2[R²≥{r2:g}]"
+        out.append(("C2", "R² threshold", f"{r2:g}", c))
+    for tol in (0.03, 0.05, 0.08):
+        c = claim_front(file, alpha_min=alpha_min, tol=tol)
+        c.id = f"C4[tol={tol:g}]"
+        out.append(("C4", f"tolerance around α = {PAPER_FRONT_MINIMUM}", f"{tol:g}", c))
+    for _, _, _, c in out:
+        c.evaluate(base)
+    return out
 
 
 def summary_line(claims):

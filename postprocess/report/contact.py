@@ -8,10 +8,33 @@ import numpy as np
 
 import hertz
 import parameters
-from .document import Figure, Section, Table
+from .document import Figure, Paragraph, Section, Table
 
 PAPER_E, PAPER_V = 0.3, 1.0         # the paper: e = 0.3 at 1 m/s for A = 2.53e-9 s
 V_RANGE = (0.01, 20.0)              # m/s
+
+
+def restitution_unclipped(A, v, rho, m_eff):
+    """e(v) of the same collision without the min(0, ·) clip of hertz.contact_kernel: the
+    force F = −ρ ξ^(3/2) − (3/2) A ρ √ξ ξ' may pull, and the collision ends when ξ returns
+    to 0 (not when the clipped force does); same dimensionless form as hertz._collide."""
+    import math
+
+    from scipy.integrate import solve_ivp
+    a = A / hertz._time_unit(v, rho, m_eff)
+
+    def rhs(_, y):
+        x = max(y[0], 0.0)
+        return [y[1], -math.sqrt(x) * (x + 1.5 * a * y[1])]
+
+    def gap_closed(t, y):
+        return y[0] if t > 1e-6 else 1.0
+    gap_closed.terminal, gap_closed.direction = True, -1
+    sol = solve_ivp(rhs, (0.0, 50.0), [0.0, 1.0], method="DOP853", events=gap_closed,
+                    rtol=1e-12, atol=1e-14, first_step=1e-8)
+    if not sol.t_events[0].size:
+        raise RuntimeError("collision did not end within 50 Hertz time units")
+    return float(-sol.y_events[0][0][1])
 
 
 def restitution_curve(A, rho, m_eff, points=40):
@@ -27,6 +50,7 @@ def numbers():
     A = p.dissipation
     return {"A": A, "rho": d.rho, "m_eff": d.m_eff,
             "e_paper_A": float(hertz.restitution(A, PAPER_V, d.rho, d.m_eff)),
+            "e_unclipped": restitution_unclipped(A, PAPER_V, d.rho, d.m_eff),
             "A_for_0.3": float(hertz.dissipative_constant(PAPER_E, PAPER_V, d.rho, d.m_eff)),
             "v_ref": d.v_ref, "e_v_ref": float(hertz.restitution(A, d.v_ref, d.rho, d.m_eff)),
             "t_c_1": float(hertz.contact_time(PAPER_V, d.rho, d.m_eff))}
@@ -54,7 +78,7 @@ def fig_restitution(ctx, num):
 
 
 def build(ctx):
-    sec = Section("contact", "6. Contact: the restitution coefficient of the paper's A")
+    sec = Section("contact", "4. Contact: the restitution coefficient of the paper's A")
     num = numbers()
     agree = abs(num["e_paper_A"] - PAPER_E) <= 0.01
     sec.p("SPEC §5: the paper states that A = 2.53e-9 s gives e = 0.3 at 1 m/s. With the Hertz "
@@ -70,7 +94,10 @@ def build(ctx):
         ["A (paper, used)", f"{num['A']:.4g} s"],
         ["ρ (Hertz constant)", f"{num['rho']:.5g} N m^-3/2"],
         ["m_eff", f"{num['m_eff']:.4g} kg"],
-        ["e(1 m/s) with the paper's A", f"{num['e_paper_A']:.3f} (paper: {PAPER_E})"],
+        ["e(1 m/s) with the paper's A, clipped force (used)",
+         f"{num['e_paper_A']:.3f} (paper: {PAPER_E})"],
+        ["e(1 m/s) with the paper's A, unclipped force (may pull; ends when ξ = 0)",
+         f"{num['e_unclipped']:.3f}"],
         ["A that gives e(1 m/s) = 0.3", f"{num['A_for_0.3']:.3g} s"],
         [f"e(v_ref = {num['v_ref']:.3g} m/s) with the paper's A", f"{num['e_v_ref']:.3f}"],
         ["elastic Hertz contact time at 1 m/s", f"{num['t_c_1']:.3g} s"]],
@@ -88,7 +115,57 @@ def build(ctx):
           f"({num['A_for_0.3'] / num['A']:.3g} times larger). None of the alternative "
           f"conventions in the table gives {PAPER_E} either (closest: {closest[0]}, "
           f"e = {closest[3]:.3f}). The model keeps A as published.")
+    sec.add(*outcome_blocks(ctx, num))
+    sec.claims["dissipation"] = [c for cs in ctx.facts["dissipation"].values() for c in cs]
+    ctx.facts["contact"] = num
     return sec
+
+
+def outcome_blocks(ctx, num):
+    """Claims C1–C4 at n = 32 for the paper's A (study paper) and for the A of e = 0.3
+    (sweep report-dissipation, the same α grid)."""
+    import grids
+    import studies
+
+    from . import claims as rc
+    paper = ctx.study("paper")
+    n = rc.FRONT_N
+    a03 = f"{num['A_for_0.3']:.3g}"
+    alphas = studies.TINY_ALPHAS if ctx.tiny else grids.PAPER_ALPHAS
+    other = ctx.sweep("report-dissipation", {"alpha": grids.expand(alphas), "n": [str(n)]},
+                      {"dissipation": a03})
+    mine = paper.df[paper.df["n"] == n]
+    mine = mine[mine["alpha_requested"].round(9).isin(other.df["alpha_requested"].round(9))]
+    files = {f"{num['A']:.3g} s (paper)": (ctx.write_data("paper_n32", mine), mine),
+             f"{a03} s (e = 0.3)": (other.file, other.df)}
+    sets = {}
+    for label, (file, df) in files.items():
+        stem = file.split("/")[-1][:-4]
+        per = ctx.write_data(f"{stem}_per_alpha", rc.per_alpha_table(df))
+        sets[label] = rc.check_claims(file, ctx.out, [n], per)
+        for c in sets[label]:
+            c.id = f"{c.id}[A={label.split()[0]}]"
+    rows = []
+    labels = list(sets)
+    for k in range(4):
+        cs = [sets[lab][k] for lab in labels]
+        rows.append([cs[0].id.split("[")[0], *[f"**{c.verdict}**" for c in cs]])
+    keys = (("C1.end_min", "first α without dimers"), ("C2.b", "b of L1 = a·exp(b α)"),
+            ("C3.bf_last", "smallest broken fraction"), ("C4.vmin", "smallest front velocity"),
+            ("C4.alpha_min", "its α"))
+    for qid, what in keys:
+        cid = int(qid[1]) - 1
+        rows.append([f"{what} [{qid}]", *[sets[lab][cid].quantity(qid).text()
+                                         for lab in labels]])
+    ctx.facts["dissipation"] = sets
+    return [Paragraph(f"**Outcomes at the A of e = 0.3.** The paper's claims C1–C4 at n = {n} on "
+                      f"the same α grid, with the paper's A (rows of the study paper) and with "
+                      f"A = {a03} s (sweep report-dissipation; data/report-dissipation.csv); the "
+                      "claims and tests are those of section 1, evaluated on n = 32 only."),
+            Table(["claim / number", *[f"A = {lab}" for lab in labels]], rows,
+                  "Verdicts and key numbers at n = 32 under the two dissipation constants "
+                  "(in claims.json as \"dissipation\")"),
+            ]
 
 
 def alternatives(num):

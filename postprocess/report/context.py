@@ -57,6 +57,7 @@ class Context:
         self.data.mkdir(parents=True, exist_ok=True)
         self.timings = {}
         self.summary = []
+        self.facts = {}        # structured findings the summary at the top is written from
         self._tables = {}
 
     def sweep_name(self, name):

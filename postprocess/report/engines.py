@@ -88,7 +88,7 @@ def law_check(ctx):
 
 
 def build(ctx):
-    sec = Section("engines", "4. Engines: YADE plugin against the fast engine")
+    sec = Section("engines", "Appendix A. Engines: YADE plugin against the fast engine")
     df, path = load(ctx.crosscheck)
     if df is None or df.empty:
         sec.p(f"**Not available**: no {path}; make it with `make crosscheck` (needs YADE, "

@@ -458,7 +458,7 @@ def noise_words(longest, alpha):
 
 
 def build(ctx):
-    sec = Section("numerics", "5. Numerics")
+    sec = Section("numerics", "Appendix B. Numerics")
     sec.p("**Convergence in the time step** (results/convergence.csv, the fast engine at dt, "
           "dt/2, dt/4).")
     table, words = convergence(ctx.crosscheck)
@@ -500,8 +500,11 @@ def build(ctx):
           "of the report's sweeps report-noise-fine / -ref): every interior sphere displaced "
           "by a uniform random amount in [−A, A], five seeds per amplitude. Rule: "
           + DECIDES_RULE + ".")
-    sets, alpha = noise_sets(ctx)
-    dec = noise_decisions(sets)
+    if "noise" in ctx.facts:        # computed by section 1 for claim C5
+        sets, alpha, dec = ctx.facts["noise"]
+    else:
+        sets, alpha = noise_sets(ctx)
+        dec = noise_decisions(sets)
     longest = longest_decided(dec)
     sec.add(noise_table(dec, longest))
     words = noise_words(longest, alpha)

@@ -4,14 +4,17 @@ The paper's figures are drawn by paper_figures.draw from the rows of the study
 'paper' (data/paper.csv) into the report directory; the claims come from
 claims.check_claims.
 """
+import json
 import math
 import re
 from pathlib import Path
 
+import pandas as pd
 import paper_figures as pf
 
 from . import claims as rc
 from . import sources as rs
+from .claims import Q, Test
 from .document import Figure, Paragraph, Section, Table
 
 PAPER_FIGURES = ("fig1b", "fig2", "fig3", "fig4", "fig5")
@@ -48,10 +51,21 @@ def paper_figures(ctx, data):
     return made
 
 
+# the 2–3 numbers of each claim shown in the claims table (the rest: appendix C)
+KEY_NUMBERS = {"C1": ("C1.bf_min", "C1.bf_max", "C1.end_min"),
+               "C2": ("C2.r2", "C2.b_low", "C2.b_high"),
+               "C3": ("C3.rho_max", "C3.bf_first", "C3.bf_last"),
+               "C4": ("C4.vmin", "C4.alpha_min", "C4.rise"),
+               "C5": ("C5.n_bad_small", "C5.n_ok_thermal_low", "C5.n_ok_thermal_high")}
+
+
 def _numbers_cell(claim):
-    lines = []
-    for q in claim.quantities:
-        lines.append(f"{q.label}: **{q.text()}** [{q.id}]")
+    keys = KEY_NUMBERS.get(claim.id)
+    qs = [q for q in claim.quantities if keys is None or q.id in keys]
+    lines = [f"{q.label}: **{q.text()}** [{q.id}]" for q in qs]
+    rest = len(claim.quantities) - len(qs)
+    if rest:
+        lines.append(f"({rest} more in appendix C)")
     return "\n".join(lines)
 
 
@@ -64,25 +78,39 @@ def claims_table(claims, figs):
     rows = []
     for c in claims:
         fig = next((k for k, v in pf.STEMS.items() if v == c.figure), "")
-        where = fig + ("" if fig in figs else " (not drawn)")
+        if not fig:
+            fig = c.figure + " (appendix B)" if c.figure else ""
+        where = fig + ("" if fig in figs or "appendix" in fig else " (not drawn)")
         rows.append([f"**{c.id}** {c.claim}", _numbers_cell(c), _tests_cell(c),
                      f"**{c.verdict}**\n({sum(t.passed is True for t in c.tests)} of "
                      f"{len(c.tests)} tests pass)", where])
     return Table(["paper's claim", "our numbers [id]", "tests (✓ pass, ✗ fail) [number op "
                   "threshold]", "verdict", "figure"], rows,
-                 f"The paper's claims (SPEC §8) against our numbers. Verdict rule: "
-                 f"{rc.VERDICT_RULE}.")
+                 f"The paper's claims (SPEC §8) against our numbers, every outcome by the "
+                 f"paper's end rule. Verdict rule: {rc.VERDICT_RULE}. A test is a threshold "
+                 f"on a statistic (a fit's R², a rank correlation, a distance): a failed test "
+                 f"says the statistic is outside its threshold, not that the paper is refuted.")
 
 
 def sources_table(claims):
     rows = []
     for c in claims:
         for q in c.quantities:
-            rows.append([q.id, q.text(), rs.describe(q.source)])
-    return Table(["id", "value", "source: file (in the report directory), column, rows, "
-                  "aggregation"], rows,
-                 "Where every number of the claims table comes from (also in claims.json, "
-                 "which tests/test_report.py recomputes from the CSV files)")
+            rows.append([c.id, q.id, q.label, q.text(), rs.describe(q.source)])
+    return Table(["claim", "id", "number", "value", "source: file (in the report directory), "
+                  "column, rows, aggregation"], rows,
+                 "Every number of the claims (also in claims.json, which tests/test_report.py "
+                 "recomputes from the CSV files)")
+
+
+def sensitivity_table(sens):
+    rows = []
+    for cid, what, value, c in sens:
+        rows.append([cid, what, value, f"**{c.verdict}**",
+                     f"{sum(t.passed is True for t in c.tests)} of {len(c.tests)}"])
+    return Table(["claim", "threshold varied", "value", "verdict", "tests passing"], rows,
+                 "How each verdict depends on its threshold (every variant recomputed from the "
+                 "same CSV; in claims.json as \"sensitivity\", checked by tests/test_report.py)")
 
 
 HEADLINES = {
@@ -147,27 +175,172 @@ def comment(claims):
     return out
 
 
+# --- the end rule ------------------------------------------------------------------------------
+
+END_N = 32
+
+
+def end_rule_rows(ctx, paper_df):
+    """Data of the settled-rule sweep at n = 32 (the paper's α grid) with, per run, the
+    fragments the paper's rule gives (summary.json paper_end) and those of the settled end."""
+    import grids
+    import studies
+    alphas = studies.TINY_ALPHAS if ctx.tiny else grids.PAPER_ALPHAS
+    data = ctx.sweep("report-settled", {"alpha": grids.expand(alphas), "n": [str(END_N)]},
+                     {"end": "settled"})
+    study = {round(float(r["alpha_requested"]), 9): str(r["fragment_lengths"])
+             for _, r in paper_df[paper_df["n"] == END_N].iterrows()}
+    rows = []
+    for _, r in data.df.sort_values("alpha").iterrows():
+        summ = json.loads((data.run_dir(r["run"]) / "summary.json").read_text())
+        pe = summ.get("paper_end") or {}
+        frag = pe.get("fragment_lengths")
+        n = int(r["n"])
+        paper_frag = " ".join(map(str, frag)) if frag is not None else ""
+        key = round(float(r["alpha_requested"]), 9)
+        rows.append({"run": r["run"], "n": n, "alpha_requested": r["alpha_requested"],
+                     "alpha": r["alpha"], "ended_by": summ.get("ended_by"),
+                     "settled_fragment_lengths": str(r["fragment_lengths"]),
+                     "settled_broken_fraction": float(r["broken_fraction"]),
+                     "settled_first_fragment_length": int(r["first_fragment_length"]),
+                     "paper_fragment_lengths": paper_frag,
+                     "paper_broken_fraction": (pe["n_broken"] / (n - 1)
+                                               if pe.get("n_broken") is not None else math.nan),
+                     "paper_first_fragment_length": (frag[1] if len(frag) > 1 else frag[0])
+                     if frag else math.nan,
+                     "changed": int(paper_frag != str(r["fragment_lengths"])),
+                     "paper_rule_as_study": (int(study[key] == paper_frag) if key in study
+                                             else math.nan)})
+    df = pd.DataFrame(rows)
+    return ctx.write_data("end_rules", df), df
+
+
+def end_rule_claim(file):
+    high = 2.5
+    qs = [Q("E.total", f"runs, n = {END_N}, run on to the settled end", "", ".0f", file=file,
+            column="changed", agg="count"),
+          Q("E.changed", "runs whose fragments differ between the two rules", "", ".0f",
+            file=file, column="changed", agg="count", query="changed == 1"),
+          Q("E.first_changed", "smallest α whose fragments differ", "", ".3g", file=file,
+            column="alpha", agg="min", query="changed == 1"),
+          Q("E.first_changed_L1", "runs whose first fragment differs", "", ".0f", file=file,
+            column="changed", agg="count",
+            query="settled_first_fragment_length != paper_first_fragment_length"),
+          Q("E.bf_paper", f"mean broken fraction for α ≥ {high}, the paper's rule", "", ".3f",
+            file=file, column="paper_broken_fraction", agg="mean",
+            query=f"alpha_requested >= {high}"),
+          Q("E.bf_settled", f"mean broken fraction for α ≥ {high}, settled", "", ".3f",
+            file=file, column="settled_broken_fraction", agg="mean",
+            query=f"alpha_requested >= {high}"),
+          Q("E.bf_ratio", "settled / the paper's rule", "", ".3g", derived="ratio",
+            of=["E.bf_settled", "E.bf_paper"]),
+          Q("E.as_study", "runs whose paper-rule fragments equal those of the study paper "
+            "(a consistency check)", "", ".0f", file=file, column="changed", agg="count",
+            query="paper_rule_as_study == 1")]
+    tests = [Test("the outcome does not depend on when the run stops: no run's fragments "
+                  "change from the paper's rule to the settled end", "E.changed", "==", 0),
+             Test(f"the broken fraction for α ≥ {high} changes by less than 10 %",
+                  "E.bf_ratio", "<=", 1.1)]
+    return rc.Claim("E1", "the paper's end rule (stop when the last bridge's spheres touch, or "
+                    "every gap has closed) gives the final fragments", qs, tests,
+                    figure="fig1b_final_configurations")
+
+
+def end_rule_blocks(ctx, paper_df):
+    import grids
+    file, df = end_rule_rows(ctx, paper_df)
+    claim = end_rule_claim(file).evaluate(ctx.out)
+    v = claim.values
+    blocks = [Paragraph(
+        "**End rule.** The paper stops a run when the spheres of the last bridge touch "
+        "(the paper's rule, used for every number above); `--end settled` runs on until no "
+        "bridge can break any more (docs/end-rule.md). The same chains at n = "
+        f"{END_N} under both rules (sweep report-settled, data/end_rules.csv): "
+        f"{v['E.changed']:.0f} of {v['E.total']:.0f} runs [E.changed, E.total] end with other "
+        "fragments when run on"
+        + (f", the first at α = {v['E.first_changed']:.3g} [E.first_changed]"
+           if math.isfinite(v.get("E.first_changed", math.nan)) else "")
+        + f"; the first fragment changes in {v['E.first_changed_L1']:.0f} [E.first_changed_L1]; "
+        f"for α ≥ 2.5 the mean broken fraction is {v['E.bf_paper']:.3f} under the paper's "
+        f"rule and {v['E.bf_settled']:.3f} settled, a factor {v['E.bf_ratio']:.3g} "
+        "[E.bf_ratio]. The paper's rule is what the paper reports, so the claims above use "
+        "it; the settled fragments are what the chain ends as.")]
+    fig1b = {round(a, 9) for a in grids.FIG1B_ALPHAS}
+    rows = []
+    for _, r in df.iterrows():
+        if round(float(r["alpha_requested"]), 9) in fig1b or r["changed"]:
+            rows.append([f"{r['alpha_requested']:g}" + (" (fig. 1b)" if round(float(
+                r["alpha_requested"]), 9) in fig1b else ""),
+                "[" + ", ".join(str(r["paper_fragment_lengths"]).split()) + "]",
+                "[" + ", ".join(str(r["settled_fragment_lengths"]).split()) + "]",
+                f"{r['paper_broken_fraction']:.3f} → {r['settled_broken_fraction']:.3f}",
+                "**changed**" if r["changed"] else "same"])
+    blocks.append(Table(["α", "fragments, the paper's rule", "fragments, settled",
+                         "broken fraction (paper's → settled)", ""], rows,
+                        f"n = {END_N}: the α of the paper's fig. 1b and every α whose "
+                        "fragments change"))
+    blocks.append(Table(["test", "result"], [[t.text, f"{t.mark()} [{t.number} {t.op} "
+                                              f"{t.threshold:g}]"] for t in claim.tests],
+                        f"Does the paper's end rule give the final fragments? Verdict: "
+                        f"{claim.verdict}"))
+    return blocks, claim
+
+
+# --- C5, noise -----------------------------------------------------------------------------------
+
+def noise_claim(ctx):
+    """C5 from the noise study (numerics.noise_sets / noise_decisions / longest_decided)."""
+    from . import numerics
+    sets, alpha = numerics.noise_sets(ctx)
+    dec = numerics.noise_decisions(sets)
+    ctx.facts["noise"] = (sets, alpha, dec)
+    longest = numerics.longest_decided(dec)
+    rows = []
+    for a, (n_ok, n_min, n_max) in sorted(longest.items()):
+        g = dec[(dec["noise"] == a) & ~dec["decided_by_cut"]]
+        rows.append({"noise": a, "alpha": float(alpha),
+                     "longest_decided_n": n_ok if n_ok else math.nan,
+                     "first_undecided_n": float(g["n"].min()) if len(g) else math.nan,
+                     "n_min_tested": n_min, "n_max_tested": n_max})
+    file = ctx.write_data("noise_longest", pd.DataFrame(rows))
+    return rc.claim_noise(file, sorted(longest)).evaluate(ctx.out)
+
+
 def build(ctx):
     """Section 1; its claims go to claims.json as "claims"."""
     data = ctx.study("paper")
     df = data.df
     ns = sorted(int(n) for n in df["n"].unique())
-    claims = rc.check_claims(data.file, ctx.out, ns)
+    per_alpha = ctx.write_data("paper_per_alpha", rc.per_alpha_table(df))
+    claims = rc.check_claims(data.file, ctx.out, ns, per_alpha)
+    claims.append(noise_claim(ctx))
+    by = {c.id: c for c in claims}
+    sens = rc.sensitivity(data.file, ctx.out, ns, per_alpha,
+                          by["C4"].values.get("C4.alpha_min"))
     figs = paper_figures(ctx, data)
-    sec = Section("claims", "1. Paper claims, checked", claims={"claims": claims})
+    end_blocks, end_claim = end_rule_blocks(ctx, df)
+    sec = Section("claims", "1. Paper claims, checked",
+                  claims={"claims": claims, "sensitivity": [c for *_, c in sens],
+                          "end_rule": [end_claim]})
     sec.p(f"From the study *paper* ({len(df)} runs on the fast engine, bit-identical to the "
-          f"YADE plugin, section 4): n = {', '.join(map(str, ns))}, "
+          f"YADE plugin, appendix A): n = {', '.join(map(str, ns))}, "
           f"{df['alpha_requested'].nunique()} values of α from {df['alpha'].min():.3g} to "
           f"{df['alpha'].max():.3g}; default model (Bagheri law, Willett rupture distance, "
-          "two-sided front criterion with ε = 1e-16, no re-forming bridges). "
-          "α is the effective value S_r/S0 after the spacing is rounded for exact "
-          "equilibrium (SPEC §2).")
+          "two-sided front criterion with ε = 1e-16, no re-forming bridges, the paper's end "
+          "rule). α is the effective value S_r/S0 after the spacing is rounded for exact "
+          "equilibrium (SPEC §2). C2 is fitted with one point per α (the median L1 over n, "
+          "data/paper_per_alpha.csv), so that α with more chain lengths do not weigh more. "
+          "C5 comes from the noise study (appendix B).")
     sec.add(claims_table(claims, figs))
     for text in comment(claims):
         sec.add(Paragraph(text))
+    sec.add(sensitivity_table(sens))
+    sec.add(*end_blocks)
     for name in PAPER_FIGURES:
         if name in figs:
             sec.add(Figure(figs[name], CAPTIONS[name]))
-    sec.add(sources_table(claims))
-    ctx.summary += [headline(c) for c in claims]
+    ctx.facts["claims"] = claims
+    ctx.facts["sensitivity"] = sens
+    ctx.facts["end_rule"] = end_claim
+    ctx.facts["end_rule_rows"] = df
     return sec

@@ -17,7 +17,7 @@ import options
 import parameters
 import provenance  # model/provenance.py
 
-from .document import Code, Section, Table
+from .document import Code, Paragraph, Section, Table
 
 DERIVED = [("mass", "sphere mass m", "kg"), ("m_eff", "reduced mass m/2", "kg"),
            ("rho", "Hertz constant ρ", "N m^-3/2"), ("damp", "(3/2) A ρ", "N s m^-3/2"),
@@ -108,6 +108,32 @@ def provenance_table(ctx):
     return Table(["item", "value"], rows, "Provenance")
 
 
+def git_state():
+    """(dirty?, [porcelain lines]) of the working tree, or (None, [reason])."""
+    try:
+        out = subprocess.run(["git", "status", "--porcelain"], cwd=layout.ROOT,
+                             capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.SubprocessError) as exc:
+        return None, [f"git status failed: {exc}"]
+    if out.returncode:
+        return None, [out.stderr.strip() or "not a git work tree"]
+    lines = [ln for ln in out.stdout.splitlines() if ln.strip()]
+    return bool(lines), lines
+
+
+def git_blocks():
+    dirty, lines = git_state()
+    if dirty is None:
+        return [Paragraph(f"Working tree: unknown ({lines[0]}).")]
+    if not dirty:
+        return [Paragraph("Working tree: **clean** (`git status --porcelain` is empty): the "
+                          "page was built from the committed code of the version above.")]
+    return [Paragraph(f"Working tree: **dirty**: {len(lines)} files differ from the commit "
+                      "of the version above (`git status --porcelain`; M modified, ?? not "
+                      "tracked), so the page was built from code that is not committed:"),
+            Code("\n".join(lines))]
+
+
 def data_table(ctx):
     rows = []
     for f in sorted(ctx.data.glob("*.csv")):
@@ -118,8 +144,10 @@ def data_table(ctx):
 
 
 def build(ctx):
-    sec = Section("provenance", "7. Parameters and provenance")
-    sec.add(parameter_table(), derived_table(), provenance_table(ctx), data_table(ctx))
+    sec = Section("provenance", "Appendix D. Parameters, command line and provenance")
+    sec.add(parameter_table(), derived_table(), provenance_table(ctx))
+    sec.add(*git_blocks())
+    sec.add(data_table(ctx))
     sec.p("Rebuild this page (runs only what is missing; YADE is needed for section 3):")
     sec.add(Code(ctx.rebuild))
     return sec
