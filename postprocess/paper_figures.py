@@ -411,6 +411,8 @@ class Chain:
         self.fronts, self.eps = run_history.front_events(events, eps)
         if self.fronts.empty:
             raise Missing(f"{self.dir.name}: no front events for ε = {eps}")
+        # the front at a threshold well above rounding, next to the smallest one
+        self.fronts_coarse, self.eps_coarse = run_history.front_events(events, COARSE_EPS)
         self.snaps = run_history.snapshot_table(rundir.read_snapshots(run_dir))
         self.final = rundir.read_final(run_dir)
 
@@ -418,6 +420,9 @@ class Chain:
         """First arrival of the front at `bridge` (s), inf if never."""
         t = self.fronts.loc[self.fronts["bridge"] == bridge, "t_s"]
         return float(t.min()) if len(t) else math.inf
+
+
+COARSE_EPS = 1e-2   # fig5's second front: a threshold far above rounding
 
 
 def choose_instant(chains, t_us=None):
@@ -451,6 +456,12 @@ def fig5(res, out, n, alphas, dense_root, every, eps=None, t_us=None):
         intact = run_history.intact_at(c.bridges, t)
         picture.draw_bridges(ax, x, intact, c.radius)
         picture.draw_chain(ax, x, fragments.fragment_ids(intact), c.radius)
+        coarse = run_history.front_at(c.fronts_coarse, t) if len(c.fronts_coarse) else None
+        if coarse is not None:
+            xc = float(coarse["x_per"]) * UM
+            ax.annotate("", xy=(xc, 1.15 * c.radius * UM), xytext=(xc, 3.6 * c.radius * UM),
+                        arrowprops=dict(color="darkorange", width=2.2, headwidth=8,
+                                        headlength=7), annotation_clip=False)
         fr = run_history.front_at(c.fronts, t)
         if fr is not None:
             xp = float(fr["x_per"]) * UM
@@ -470,8 +481,9 @@ def fig5(res, out, n, alphas, dense_root, every, eps=None, t_us=None):
     _bottom_axis_only(axes[:, 0])
     eps_used = next(iter(chains.values())).eps
     fig.suptitle(f"n = {n}, all at t = {t * US:.3f} µs: {why}\n"
-                 f"red arrows: front position (ε = {eps_used:g}); colours: fragments at that "
-                 "instant; blue bars: intact bridges", fontsize=11.5, y=1.0)
+                 f"red arrows: front at ε = {eps_used:g} (the rounding-level leading edge); orange: "
+                 f"ε = {COARSE_EPS:g}; colours: fragments at that instant; blue bars: intact "
+                 "bridges", fontsize=11.5, y=1.0)
     fig.tight_layout(h_pad=0.1)
     return save(fig, out, "fig5_front_snapshots"), {"t_s": t, "why": why, "eps": eps_used,
                                                     "fronts": info}

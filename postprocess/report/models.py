@@ -8,6 +8,7 @@ import math
 from dataclasses import dataclass
 
 import matplotlib.pyplot as plt
+import matplotlib.ticker
 import numpy as np
 
 import capillary
@@ -96,6 +97,8 @@ def fig_forces(ctx, curves, sr):
     ax2.set_ylabel("relative error against exact (%)")
     ax2.set_title("error of each closed form")
     ax2.set_yscale("symlog", linthresh=5)
+    ax2.set_yticks([-100, -50, -10, -5, 0, 5, 10, 50, 100])
+    ax2.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
     ax2.legend(fontsize=10)
     fig.tight_layout()
     return ctx.save(fig, "models_force_curves")
@@ -330,7 +333,8 @@ def cascade_summary(ctx, results, vs):
     q = lambda xs: ", ".join(f"“{x}”" for x in xs) or "none"  # noqa: E731
     among = f"Across the other {len(live)} variants" if dead else f"Across all {len(live)} variants"
     return (f"**In short.** {head}{among} the robust conclusions "
-            f"are {q(robust)}; law-dependent: {q(mixed)}; not reproduced under any: {q(never)}. "
+            f"are {q(robust)}; law-dependent: {q(mixed)}; failing its test under every law: "
+            f"{q(never)} (a statistic outside its threshold at one n, not a refutation). "
             "(At one n the exponential test only sees L1 ≤ (n − 1)/2, a few plateaus of the "
             "step-like growth; claim C2 in section 1 tests it on all n.)")
 
