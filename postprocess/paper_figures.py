@@ -207,20 +207,32 @@ def fig1b(res, out, n, alphas):
         raise Missing(f"fig1b: none of the runs' final.csv could be read (runs in {res.runs})")
     R = float(have[0][1]["radius"])
     x_max = max(f["x_m"].max() for _, _, f in have)
-    fig, axes = plt.subplots(len(have), 1, figsize=(11, 0.55 * len(have) + 1.3), sharex=True,
-                             squeeze=False)
-    for ax, (a, row, final) in zip(axes[:, 0], have):
-        radius = float(row["radius"])
-        picture.draw_chain(ax, final["x_m"].to_numpy(), final["fragment"].to_numpy(), radius)
+    # panel (a), as the paper's: the initial chain of the first alpha, bridge 1 cut
+    a0, row0, _ = have[0]
+    start = rundir.read_summary(res.run_dir(row0))
+    x0 = np.arange(start["n"]) * start["spacing"]
+    intact0 = np.ones(start["n"] - 1, dtype=bool)
+    intact0[0] = False
+    fig, axes = plt.subplots(len(have) + 1, 1, figsize=(11, 0.55 * (len(have) + 1) + 1.6),
+                             sharex=True, squeeze=False)
+    rows = [(axes[0, 0], f"(a) t = 0\n{alpha_label(a0)}", x0, fragments.fragment_ids(intact0),
+             float(row0["radius"]), intact0, "bridge 1 cut")]
+    for k, (ax, (a, row, final)) in enumerate(zip(axes[1:, 0], have)):
         nfrag = int(final["fragment"].max())
+        rows.append((ax, ("(b) " if k == 0 else "") + alpha_label(a), final["x_m"].to_numpy(), final["fragment"].to_numpy(),
+                     float(row["radius"]), None, f"{nfrag} fragments"))
+    for ax, label, x, frag, radius, bridges, text in rows:
+        if bridges is not None:
+            picture.draw_bridges(ax, x, bridges, radius)
+        picture.draw_chain(ax, x, frag, radius)
         picture.chain_axes(ax, (-2.5 * R * UM, x_max * UM + 2.5 * R * UM),
                            (-1.7 * radius * UM, 1.7 * radius * UM))
-        ax.set_ylabel(alpha_label(a), rotation=0, ha="right", va="center", fontsize=12)
-        ax.text(1.01, 0.5, f"{nfrag} fragments", transform=ax.transAxes, ha="left",
-                va="center", fontsize=11)
+        ax.set_ylabel(label, rotation=0, ha="right", va="center", fontsize=12)
+        ax.text(1.01, 0.5, text, transform=ax.transAxes, ha="left", va="center", fontsize=11)
     _bottom_axis_only(axes[:, 0])
-    fig.suptitle(f"Final configurations, n = {n} (spheres to scale, one colour per fragment; "
-                 "× = fixed end spheres)", y=0.995)
+    fig.suptitle(f"(a) the initial chain, (b) final configurations (the paper's end rule), n = {n} "
+                 "(spheres to scale, one colour per fragment; × = fixed end spheres; blue: "
+                 "bridges)", y=0.995, fontsize=11)
     fig.tight_layout(h_pad=0.2)
     return save(fig, out, "fig1b_final_configurations")
 
