@@ -36,9 +36,7 @@ def start(params, derived, output, out, _prepared=None):
     compile_s = batch.warm_up()
     print(command.header(derived, f"kernel ready in {compile_s:.2f} s"), flush=True)
     t0 = time.perf_counter()
-    draw = None
-    if output.picture:
-        from picture import final_picture as draw
+    draw = command.drawer(output)
     spec = parameters.RunSpec(ENGINE, params, dataclasses.replace(output, out=str(out)))
     (done,) = batch.run_batch([spec], draw=draw)
     if done.error:

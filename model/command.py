@@ -53,6 +53,15 @@ def header(derived, more=""):
             f"{derived.alpha:.9g}" + (f", {more}" if more else ""))
 
 
+def drawer(output):
+    """picture.final_picture when --picture asks for final.png, else None (outcome.finalize's
+    `draw`; matplotlib is loaded only then)."""
+    if not output.picture:
+        return None
+    from picture import final_picture
+    return final_picture
+
+
 def main(argv, prog, description, engine, start, parse=options.parse_args, prepare=None):
     """Run one chain from the command line `argv`; returns the exit status (or None
     when the run goes on in YADE's GUI).

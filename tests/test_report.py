@@ -9,6 +9,7 @@ with pandas (independently of report.sources), and the page loaded in
 headless Chromium (no console errors, not blank).
 """
 import base64
+import html
 import json
 import math
 import re
@@ -25,8 +26,10 @@ from report import build, check, claims, sources
 SCRIPT = str(ROOT / "postprocess" / "make_report.py")
 CHECK = str(ROOT / "postprocess" / "check_report.py")
 SECTIONS = [("claims", "1. Paper claims, checked"), ("models", "2. Capillary model comparison"),
-            ("native", "3. Plain YADE, configured"), ("contact", "4. Contact"),
-            ("theory", "2b. Front velocity: theory and the long-chain limit"),
+            ("native", "3. Plain YADE, configured"),
+            ("yade-laws", "4. The chain on YADE's own laws"),
+            ("liggghts", "5. The chain on LIGGGHTS 3.8.0"), ("contact", "6. Contact"),
+            ("theory", "7. Front velocity: theory and the long-chain limit"),
             ("engines", "Appendix A. Engines"), ("numerics", "Appendix B. Numerics"),
             ("appendix", "Appendix C. Every number of the claims"),
             ("provenance", "Appendix D. Parameters, command line and provenance")]
@@ -63,7 +66,7 @@ def test_every_section_present(tiny):
     md = (out / "report.md").read_text()
     for sid, title in SECTIONS:
         assert f'<section id="{sid}">' in page, sid
-        assert re.search(rf"<h2>{re.escape(title)}", page), title
+        assert re.search(rf"<h2>{re.escape(html.escape(title))}", page), title
         assert re.search(rf"^## {re.escape(title)}", md, re.M), title
     assert "TINY CI MODE" in page and "TINY CI MODE" in md
     assert re.findall(r'<section id="([^"]+)">', page) == [sid for sid, _ in SECTIONS]
@@ -73,8 +76,8 @@ def test_sections_share_one_interface():
     """The builder iterates one ordered list of modules, each with build(ctx) -> Section."""
     import inspect
     names = [m.__name__.rsplit(".", 1)[-1] for m in build.SECTIONS]
-    assert names == ["paper", "models", "native", "contact", "theory", "engines", "numerics",
-                     "appendix", "provenance"]
+    assert names == ["paper", "models", "native", "yade_laws", "liggghts", "contact", "theory",
+                     "engines", "numerics", "appendix", "provenance"]
     for module in build.SECTIONS:
         assert list(inspect.signature(module.build).parameters) == ["ctx"], module.__name__
 

@@ -1053,9 +1053,7 @@ def start_chain(params, derived, output, out, prepared=None, watch=None):
         vtk_every=output.vtk_every,
         vtk_prefix=writer.vtk_dir / "chain-" if output.vtk_every else None)
     versions = provenance.versions(yade=yade.config.version)
-    draw = None
-    if output.picture:
-        from picture import final_picture as draw
+    draw = command.drawer(output)
 
     def finalize(monitor):
         bridges.check()

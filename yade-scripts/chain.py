@@ -47,9 +47,7 @@ def start(params, derived, output, out, _prepared=None):
     scene.build_chain(params, derived, parameters.initial_positions(params, derived),
                       output.vtk_every, writer.vtk_dir / "chain-" if output.vtk_every else None)
     versions = provenance.versions(yade=yade.config.version)
-    draw = None
-    if output.picture:
-        from picture import final_picture as draw
+    draw = command.drawer(output)
     finish = scene.finisher(writer, out, lambda engine: outcome.finalize(
         writer, params, derived, ENGINE, engine.result(), versions, draw), outcome.describe)
     engine = BridgeEngine(params, derived, writer, snapshot_every=output.snapshot_every)

@@ -406,9 +406,7 @@ def start(params, derived, output, out, contact):
                 vtk_every=output.vtk_every,
                 vtk_prefix=writer.vtk_dir / "chain-" if output.vtk_every else None)
     versions = provenance.versions(yade=yade.config.version)
-    draw = None
-    if output.picture:
-        from picture import final_picture as draw
+    draw = command.drawer(output)
 
     def finalize(monitor):
         return outcome.finalize(writer, params, derived, ENGINE, monitor.result(), versions, draw,

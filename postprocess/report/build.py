@@ -11,7 +11,8 @@ import paper_figures
 import provenance  # model/provenance.py
 import rundir
 
-from . import appendix, claims, contact, engines, models, native, numerics, paper, theory
+from . import (appendix, claims, contact, engines, liggghts, models, native, numerics, paper,
+               theory, yade_laws)
 from . import provenance as provenance_section
 from .context import Context, log
 from .document import Paragraph, render_html, render_md
@@ -21,8 +22,8 @@ MARKER = ".report-dir"      # marks a directory the builder made (safe to replac
 # the sections in page order: each module's build(ctx) returns a document.Section. The
 # claims, then the model comparisons, then the theory; engines, numerics, every number of
 # the claims, parameters/CLI/provenance as appendices (appendix reads what paper found).
-SECTIONS = (paper, models, native, contact, theory, engines, numerics, appendix,
-            provenance_section)
+SECTIONS = (paper, models, native, yade_laws, liggghts, contact, theory, engines, numerics,
+            appendix, provenance_section)
 
 
 def check_out(out):
@@ -59,7 +60,7 @@ def summary_text(ctx):
             parts.append(f"{word}: {', '.join(by[v])}")
     text = ["**In short.** The paper's figures are empty `\\includegraphics{}` in its LaTeX "
             "source, so every comparison here is against the paper's text, not its plots. Of "
-            f"its claims as we test them, " + "; ".join(parts) + "."]
+            "its claims as we test them, " + "; ".join(parts) + "."]
     c2, c4, c5 = cl.get("C2"), cl.get("C4"), cl.get("C5")
     if c2 and c2.verdict != "holds":
         text.append(f"The first fragment does grow with α and is the same for every n, but one "

@@ -78,7 +78,7 @@ def fig_restitution(ctx, num):
 
 
 def build(ctx):
-    sec = Section("contact", "4. Contact: the restitution coefficient of the paper's A")
+    sec = Section("contact", "6. Contact: the restitution coefficient of the paper's A")
     num = numbers()
     agree = abs(num["e_paper_A"] - PAPER_E) <= 0.01
     sec.p("SPEC §5: the paper states that A = 2.53e-9 s gives e = 0.3 at 1 m/s. With the Hertz "

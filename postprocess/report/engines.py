@@ -104,5 +104,5 @@ def build(ctx):
     sec.add(t)
     sec.p(words)
     if "do not" in words:
-        ctx.summary.append("Engines (section 4): " + words)
+        ctx.summary.append("Engines (appendix A): " + words)
     return sec

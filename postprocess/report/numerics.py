@@ -466,7 +466,7 @@ def build(ctx):
         sec.add(table)
     for w in words:
         sec.p(w)
-    ctx.summary += [f"Time step (section 5): {w.split('), ')[0]})." for w in words
+    ctx.summary += [f"Time step (appendix B): {w.split('), ')[0]})." for w in words
                     if "not converged" in w]
 
     sec.p("**Front threshold ε.** The front arrives at bridge i when |F_i/F_i(0) − 1| > ε "
@@ -509,7 +509,7 @@ def build(ctx):
     sec.add(noise_table(dec, longest))
     words = noise_words(longest, alpha)
     sec.p(words)
-    ctx.summary.append("Noise (section 5): " + words.split(" Beyond that")[0])
+    ctx.summary.append("Noise (appendix B): " + words.split(" Beyond that")[0])
     sec.add(Figure(fig_noise(ctx, dec, alpha), "Fraction of the seeds whose outcome is still "
                    "decided by the cut (rule above) against chain length, per noise amplitude."))
     return sec

@@ -397,7 +397,7 @@ def c4_words(c4_32, c4inf, crossover, table):
 
 def build(ctx):
     """Section 2b; its claims go to claims.json as "long_chain"."""
-    sec = Section("theory", "2b. Front velocity: theory and the long-chain limit")
+    sec = Section("theory", "7. Front velocity: theory and the long-chain limit")
     tables = tables_of(ctx)
     runs, table, cross, crossover = fs.analyse(tables)
     files = {k: ctx.write_data(k, df) for k, df in
@@ -445,7 +445,7 @@ def build(ctx):
     sec.add(claims_rows([c4inf, regimes]))
     ac, ae, _ = crossover["low"]
     ctx.summary.append(
-        f"Front velocity (section 2b): pushed for α < {ac:.3f} ± {ae:.3f}, pulled (at the "
+        f"Front velocity (section 7): pushed for α < {ac:.3f} ± {ae:.3f}, pulled (at the "
         f"linear speed v*) above; C4 in the long-chain limit **{c4inf.verdict}** "
         f"(minimum at α = {_f(c4inf.values.get('C4inf.alpha_min'), '.4g')}); regimes "
         f"**{regimes.verdict}**.")
