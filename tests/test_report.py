@@ -127,6 +127,18 @@ def _recompute(block, out):
     return values
 
 
+def test_movie_embedded(tiny):
+    """The movie of the cascade is in the page (an MP4 data URI) and linked from the Markdown."""
+    import shutil
+    if not shutil.which("ffmpeg"):
+        pytest.skip("ffmpeg is not installed: no movie")
+    out, _, _ = tiny
+    page = (out / "index.html").read_text()
+    assert page.count('<video controls') == 1 and 'src="data:video/mp4;base64,AAAA' in page
+    assert "(movie_n32_a1.5.mp4)" in (out / "report.md").read_text() or \
+        re.search(r"\(movie_n\d+_a[\d.]+\.mp4\)", (out / "report.md").read_text())
+
+
 def test_every_claim_number_recomputed_from_its_csv(tiny):
     out, _, _ = tiny
     doc = _claims(out)

@@ -41,6 +41,12 @@ class Figure:
 
 
 @dataclass
+class Movie:
+    path: Path           # MP4 file (in the report directory), embedded in the page
+    caption: str
+
+
+@dataclass
 class Section:
     """What every section module's build(ctx) returns: its blocks, and the claims
     (report.claims.Claim lists by claims.json key) it adds to claims.json."""
@@ -108,10 +114,10 @@ nav ul{columns:2;list-style:none;padding-left:1em}
 """
 
 
-def data_uri(path):
-    """A PNG file as a data: URI (base64)."""
+def data_uri(path, mime="image/png"):
+    """A file (PNG by default) as a data: URI (base64)."""
     data = Path(path).read_bytes()
-    return "data:image/png;base64," + base64.b64encode(data).decode("ascii")
+    return f"data:{mime};base64," + base64.b64encode(data).decode("ascii")
 
 
 def _cell_html(text):
@@ -138,6 +144,10 @@ def block_html(b):
     if isinstance(b, Figure):
         alt = html.escape(b.alt or Path(b.path).stem, quote=True)
         return (f'<figure><img src="{data_uri(b.path)}" alt="{alt}">'
+                f"<figcaption>{inline_html(b.caption)}</figcaption></figure>")
+    if isinstance(b, Movie):
+        return (f'<figure><video controls loop muted preload="metadata" '
+                f'src="{data_uri(b.path, "video/mp4")}"></video>'
                 f"<figcaption>{inline_html(b.caption)}</figcaption></figure>")
     raise TypeError(f"unknown block {b!r}")
 
@@ -177,6 +187,8 @@ def block_md(b):
     if isinstance(b, Figure):
         alt = (b.alt or Path(b.path).stem).replace("]", ")")
         return f"![{alt}]({Path(b.path).name})\n\n*{b.caption}*"
+    if isinstance(b, Movie):
+        return f"[the movie: {Path(b.path).name}]({Path(b.path).name})\n\n*{b.caption}*"
     raise TypeError(f"unknown block {b!r}")
 
 

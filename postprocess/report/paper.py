@@ -15,7 +15,7 @@ import paper_figures as pf
 from . import claims as rc
 from . import sources as rs
 from .claims import Q, Test
-from .document import Figure, Paragraph, Section, Table
+from .document import Figure, Movie, Paragraph, Section, Table
 
 PAPER_FIGURES = ("fig1b", "fig2", "fig3", "fig4", "fig5")
 CAPTIONS = {
@@ -49,6 +49,21 @@ def paper_figures(ctx, data):
                 Path(p).unlink(missing_ok=True)
         made[name] = ctx.out / f"{pf.STEMS[name]}.png"
     return made
+
+
+def paper_movie(ctx, data):
+    """The movie of the n = 32, alpha = 1.5 chain (MP4 path), or None without ffmpeg/runs."""
+    res = pf.Results.load(ctx.out / data.file, data.dir)
+    try:
+        paths, _ = pf.draw("movie", res, ctx.out, pf.Settings(dense_root=ctx.root))
+    except pf.Missing as exc:
+        print(f"report: movie: skipped: {exc}")
+        return None
+    mp4 = [Path(p) for p in paths if Path(p).suffix == ".mp4"]
+    for p in paths:
+        if Path(p).suffix != ".mp4":
+            Path(p).unlink(missing_ok=True)
+    return mp4[0] if mp4 else None
 
 
 # the 2–3 numbers of each claim shown in the claims table (the rest: appendix C)
@@ -339,6 +354,12 @@ def build(ctx):
     for name in PAPER_FIGURES:
         if name in figs:
             sec.add(Figure(figs[name], CAPTIONS[name]))
+    movie = paper_movie(ctx, data)
+    if movie is not None:
+        sec.add(Movie(movie, "The cascade of the n = 32, α = 1.5 chain (the paper's end rule), "
+                             "to scale: spheres coloured by fragment, intact bridges in blue, the "
+                             "front arrow at ε = 1e-16 (`make figures`: figures/"
+                             f"{movie.name})."))
     ctx.facts["claims"] = claims
     ctx.facts["sensitivity"] = sens
     ctx.facts["end_rule"] = end_claim
