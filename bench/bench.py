@@ -397,20 +397,23 @@ def section_limit(args):
 
 # --- #19.2 the quiet tail, #19.3 a long chain ---------------------------------------------------
 
-def kernel_run(n, alpha=2.0, skip=True, t_max=None):
-    """One chain through kernel.advance alone (no output), in-process; seconds, steps, state."""
+END_T_MAX = 1e-3  # s: long enough for every chain of this file to reach its end
+
+
+def kernel_run(n, alpha=2.0, skip=True, t_max=END_T_MAX):
+    """One chain through kernel.advance alone (no output), in-process, to its end (the
+    default t_max would stop n >= 4096 early); seconds, steps, state."""
     import batch
     import kernel
-    kw = {} if t_max is None else {"t_max": t_max}
-    p = parameters.make(n=n, alpha=alpha, **kw)
+    p = parameters.make(n=n, alpha=alpha, t_max=t_max)
     chains, state = batch.pack([parameters.RunSpec("fast", p, parameters.OutputOptions())])
     chains.ipar[:, kernel.I_SKIP_QUIET] = int(skip)
     buf = batch.buffers(chains)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     while state.status[0] == kernel.RUNNING:
         kernel.advance(chains, state, buf, batch.CHUNK_STEPS)
-    seconds = time.perf_counter() - t0
-    return {"seconds": seconds, "steps": int(state.step[0]), "x": state.x.copy(),
+    seconds, cpu = time.perf_counter() - t0, time.thread_time() - c0
+    return {"seconds": seconds, "cpu_s": cpu, "steps": int(state.step[0]), "x": state.x.copy(),
             "v": state.v.copy(), "status": int(state.status[0])}
 
 
@@ -444,13 +447,19 @@ def section_long(args):
     batch.warm_up()
     n = 1024 if args.quick else 8192
     log(f"long chain, n = {n} (load {loadavg()})")
-    r = kernel_run(n, t_max=1e-3)
-    row = {"n": n, "steps": r["steps"], "seconds": r["seconds"], "status": r["status"],
-           "sphere_steps_per_s": (r["steps"] + 1) * n / r["seconds"]}
-    return {"rows": [row], "targets": [target(
+    import kernel
+    r = kernel_run(n)
+    row = {"n": n, "steps": r["steps"], "seconds": r["seconds"], "cpu_s": r["cpu_s"],
+           "status": r["status"], "sphere_steps_per_s": (r["steps"] + 1) * n / r["seconds"]}
+    ended = r["status"] == kernel.COLLAPSED  # the end of the cascade, not the time limit
+    out = {"rows": [row], "targets": [target(
         7, f"one chain, n = {n}, α = 2, to the end, kernel wall time (#19.3)", r["seconds"],
         60.0 if n == 8192 else None, unit="s",
-        note=f"{r['steps']} steps, {row['sphere_steps_per_s']:.3g} sphere-steps/s")]}
+        note=f"{r['steps']} steps, {row['sphere_steps_per_s']:.3g} sphere-steps/s, one core "
+             f"(CPU {r['cpu_s']:.3g} s); reached the end: {fmt(ended)}")]}
+    if not ended:
+        out["targets"][0]["met"] = False
+    return out
 
 
 # --- 4. scaling -------------------------------------------------------------------------------

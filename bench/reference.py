@@ -35,7 +35,8 @@ import parameters  # noqa: E402
 BENCH = Path(__file__).resolve().parent
 C_SOURCE = BENCH / "reference.c"
 SIMD_SOURCE = BENCH / "reference_simd.c"
-C_FLAGS = ["-O3", "-march=native", "-ffp-contract=off", "-shared", "-fPIC"]
+# -fno-math-errno: sqrt need not set errno, so gcc may vectorize it (no value changes)
+C_FLAGS = ["-O3", "-march=native", "-ffp-contract=off", "-fno-math-errno", "-shared", "-fPIC"]
 P_DT, P_TWO_R, P_S_R, P_CONTACT, P_MASS, P_RHO, P_DAMP, P_T_MAX, P_OVERLAP = range(9)
 N_PAR = 14  # + the five Bagheri coefficients c0..c4
 

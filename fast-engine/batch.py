@@ -48,7 +48,7 @@ def pack(specs):
         potentials[c] = d.potential
         relative = p.positions == "displacements"
         ipar[c] = [d.law, p.front_criterion == "two-sided", p.reform_bridges,
-                   spec.output.snapshot_every, relative, p.end == "settled", 1]
+                   spec.output.snapshot_every, relative, p.end == "settled", 1, 1]
         coeffs[c] = d.coeffs
         w = d.table.shape[1]
         tables[c, :, :w] = d.table

@@ -18,14 +18,18 @@ between calls, so memory stays O(n) however long the run.
 
 Speed (none of it changes a value; tests/test_perf_paths.py): error_model="numpy"
 (no ZeroDivision test before every division, IEEE results as numpy gives them)
-and the laws inlined; each step is a few loops over the bridges that the
-compiler vectorizes (gaps and guards; flags; the Bagheri force as a select;
-the intact mask; the leapfrog, branch-free since f == 0.0 adds +0.0 to a
-velocity that is never -0.0), on uint8 views of the bool arrays (numba's bool
-loads do not vectorize); ruptures, re-forming, contacts and their events only
-on the steps that have some, in the order above; the front test from the
-first bridge not reached at the last eps, one division per bridge only once
-its force has left F(0). The quiet tail (_quiet_start): with exact
+and the laws inlined; the loops over the bridges have no branch, so the compiler
+vectorizes them (flags as uint8 views of the bool arrays: numba's bool loads do
+not vectorize; selects instead of ifs; loops that index from 0: numba's
+negative-index wrap stops vectorization). The common step (Bagheri law, k > 0, no
+rupture, no re-forming) is two passes (_gaps_and_flags, _step_forces) and the law
+is evaluated only from the first to the last intact stretched bridge: behind the
+front nearly every bridge touches or is broken, where its two divisions would be
+thrown away. Other steps go pass by pass (the order of SPEC.md above). Ruptures,
+re-forming, contacts and their events only on the steps that have some; the front
+test from the first bridge not reached at the last eps, one division per bridge
+only once its force has left F(0); the leapfrog is branch-free (f == 0.0 adds
++0.0 to a velocity that is never -0.0). The quiet tail (_quiet_start): with exact
 equilibrium the spheres ahead of the disturbance are bit-for-bit at rest and
 feel exactly 0.0; they and their bridges are not evaluated until their
 neighbour moves (never with --noise or --naive-spacing: their forces are not
@@ -63,6 +67,19 @@ numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]  # if numba was imported 
 OPTS = dict(cache=True, error_model="numpy")
 cap_force = numba.njit(inline="always", **OPTS)(capillary.separated_kernel)
 contact_force = numba.njit(inline="always", **OPTS)(hertz.contact_kernel)
+
+
+# The Bagheri law and the Hertz force typed once: numba's IR inlining of the whole
+# multi-law function at every call site costs seconds of compile time; LLVM still
+# inlines these into the vectorized loops.
+@numba.njit(**OPTS)
+def _bagheri(s, ct, table):
+    return cap_force(s, capillary.BAGHERI, ct, table)
+
+
+@numba.njit(**OPTS)
+def _hertz(xi, xi_dot, rho, damp):
+    return contact_force(xi, xi_dot, rho, damp)
 energy_of = numba.njit(**OPTS)(chain_energy.mechanical_energy)
 is_settled = numba.njit(inline="always", **OPTS)(chain_energy.settled)
 
@@ -83,8 +100,10 @@ CUT, RUPTURE, FRONT, CONTACT_START, CONTACT_END, REFORM = range(6)
  F_WORK, F_U_MIN, F_MARGIN) = range(14)
 N_FPAR = 14
 # per-chain int parameters (columns of `ipar`)
-I_LAW, I_TWO_SIDED, I_REFORM, I_SNAP_EVERY, I_DISPLACEMENTS, I_SETTLED, I_SKIP_QUIET = range(7)
-N_IPAR = 7  # I_SKIP_QUIET: 1 lets the kernel skip the quiet tail (exact; 0 only to measure it)
+(I_LAW, I_TWO_SIDED, I_REFORM, I_SNAP_EVERY, I_DISPLACEMENTS, I_SETTLED, I_SKIP_QUIET,
+ I_TWO_PASS) = range(8)
+N_IPAR = 8  # I_SKIP_QUIET, I_TWO_PASS: 1 lets the kernel skip the quiet tail, take the
+#             two-pass step (exact, so always 1 but to measure or test them)
 
 
 @numba.njit(**OPTS)
@@ -153,8 +172,97 @@ def _bagheri_forces(S, force, m, ct, table, f_contact):
     """
     for i in range(m):
         s_i = S[i]
-        fb = cap_force(s_i, capillary.BAGHERI, ct, table)
+        fb = _bagheri(s_i, ct, table)
         force[i] = fb if s_i > 0 else f_contact
+
+
+@numba.njit(**OPTS)
+def _gaps_and_flags(xc, S, icu, cnu, m, offset, overlap_limit, s_r):
+    """S of bridges 0..m-1, S = (x[i+1] - x[i]) + offset (offset -2R, or S0 with
+    displacements: the arithmetic of _gaps, as a - b + c = a - b - (-c)), and the flags
+    of the step over them: (bad, breaking, touching_any, contact_change, stretched) and
+    the first and last intact stretched bridge (lo, hi; m, -1 if none).
+
+    Branch-free, one pass (vectorized); with _step_forces, the common step in two
+    passes instead of five. Two loops and not one: with more arrays in it, the
+    compiler's run-time aliasing checks give up and it stays scalar.
+    """
+    bad = np.uint8(0)
+    breaking = np.uint8(0)
+    touching_any = np.uint8(0)
+    contact_change = np.uint8(0)
+    stretched = np.uint8(0)
+    lo = m  # the first and last intact stretched bridge
+    hi = -1
+    for i in range(m):
+        s_i = (xc[i + 1] - xc[i]) + offset
+        S[i] = s_i
+        bad |= np.uint8(not ((abs(s_i) < np.inf) & (-s_i <= overlap_limit)))
+        touches = np.uint8(s_i <= 0)
+        intact_i = icu[i]
+        breaking |= intact_i & np.uint8(s_i > s_r)
+        touching_any |= touches
+        contact_change |= touches ^ cnu[i]
+        pulls = intact_i & np.uint8(s_i > 0)
+        stretched |= pulls
+        lo = min(lo, i if pulls != 0 else m)
+        hi = max(hi, i if pulls != 0 else -1)
+    return bad, breaking, touching_any, contact_change, stretched, lo, hi
+
+
+@numba.njit(**OPTS)
+def _step_forces(S, force, icu, vc, lo, hi, m, ct, table, f_contact, rho, damp):
+    """Net bridge force of bridges 0..m-1 with the Bagheri law on a step without
+    ruptures or re-forming: capillary force masked by intact, plus the clipped Hertz
+    force where S <= 0. The operations of _bagheri_forces, the intact mask and
+    _contact_forces in turn (same bits), branch-free (vectorized). The law is
+    evaluated only from the first to the last intact stretched bridge (lo, hi): behind
+    the front nearly every bridge touches or is broken, and there its two divisions
+    would be thrown away.
+    """
+    lo = min(lo, m)
+    hi = max(hi + 1, lo)
+    # slices, so that the loops index from 0 (numba's negative-index wrap stops vectorizing)
+    _contact_only(S[:lo], force[:lo], icu[:lo], vc[:lo + 1], f_contact, rho, damp)
+    _with_law(S[lo:hi], force[lo:hi], icu[lo:hi], vc[lo:hi + 1], ct, table, f_contact, rho,
+              damp)
+    _contact_only(S[hi:m], force[hi:m], icu[hi:m], vc[hi:m + 1], f_contact, rho, damp)
+
+
+@numba.njit(**OPTS)
+def _with_law(S, force, icu, vc, ct, table, f_contact, rho, damp):
+    for i in range(S.size):
+        s_i = S[i]
+        fb = _bagheri(s_i, ct, table)
+        fcap = fb if s_i > 0 else f_contact
+        fcap = fcap if icu[i] != 0 else 0.0
+        fh = fcap + _hertz(-s_i, -(vc[i + 1] - vc[i]), rho, damp)
+        force[i] = fh if s_i <= 0 else fcap
+
+
+@numba.njit(**OPTS)
+def _contact_only(S, force, icu, vc, f_contact, rho, damp):
+    """_with_law where no bridge is intact and stretched: the same values without the
+    law (0.0 for S > 0; for S <= 0 the contact value or 0.0, plus Hertz)."""
+    for i in range(S.size):
+        s_i = S[i]
+        fcap = f_contact if (icu[i] != 0) & (s_i <= 0) else 0.0
+        fh = fcap + _hertz(-s_i, -(vc[i + 1] - vc[i]), rho, damp)
+        force[i] = fh if s_i <= 0 else fcap
+
+
+@numba.njit(**OPTS)
+def _contact_forces(S, force, vc, m, rho, damp):
+    """Add the clipped Hertz force to the bridges 0..m-1 in contact (S <= 0).
+
+    Branch-free (a select; where S > 0 the sqrt of a negative overlap is computed and
+    discarded), so the compiler vectorizes it: behind the front most bridges touch.
+    """
+    for i in range(m):
+        s_i = S[i]
+        fi = force[i]
+        fh = fi + _hertz(-s_i, -(vc[i + 1] - vc[i]), rho, damp)
+        force[i] = fh if s_i <= 0 else fi
 
 
 @numba.njit(**OPTS)
@@ -241,6 +349,7 @@ def advance(chains, state, buffers, max_steps):
         overlap_limit = fpar[c, F_OVERLAP]
         law = ipar[c, I_LAW]
         bagheri = law == capillary.BAGHERI
+        two_pass = bagheri and ipar[c, I_TWO_PASS] != 0
         two_sided = ipar[c, I_TWO_SIDED] != 0
         snap_every = ipar[c, I_SNAP_EVERY]
         # --positions displacements: x holds u = x - j d, and S = (u[i+1] - u[i]) + S0
@@ -274,67 +383,80 @@ def advance(chains, state, buffers, max_steps):
             t = k * dt
             q = quiet[c]  # spheres q..n-2 at rest, bridges q+1.. untouched (_quiet_start)
             m = min(nb, q + 1)  # bridges evaluated this step
-            # gaps, and flags over them (every loop below without a branch vectorizes)
-            if _gaps(xc, S, m, displacements, gap, two_r, overlap_limit):  # the last offending bridge decides the status
-                for i in range(m):
-                    if not np.isfinite(S[i]):
-                        status[c] = NONFINITE
-                    elif -S[i] > overlap_limit:
-                        status[c] = OVERLAP
-                break
-            if k == 0:
-                for i in range(nb):
-                    if not ic[i]:
-                        n_ev = _event(ev_i, ev_f, n_ev, c, k, CUT, i, -1, 0.0,
-                                      *_ends(x, s0, i, spacing, displacements))
-                    sp[i] = S[i]
-            breaking = np.uint8(0)
-            touching_any = np.uint8(0)
-            contact_change = np.uint8(0)
-            for i in range(m):
-                s_i = S[i]
-                touches = np.uint8(s_i <= 0)
-                breaking |= icu[i] & np.uint8(s_i > s_r)
-                touching_any |= touches
-                contact_change |= touches ^ cnu[i]
-            # the capillary force of every bridge as if intact (contact value for S <= 0)
-            if bagheri:
-                _bagheri_forces(S, force, m, ct, table, f_contact)
-            else:
-                for i in range(m):
-                    s_i = S[i]
-                    force[i] = cap_force(s_i, law, cc, table) if s_i > 0 else f_contact
-            if k == 0:
-                for i in range(nb):
-                    f0c[i] = force[i]
-            if breaking != 0:  # rupture: the first step with S > S_r; time interpolated in the step
+            fused = False
+            if two_pass and k > 0:  # the common step in two passes
+                bad, breaking, touching_any, contact_change, stretched, lo, hi = _gaps_and_flags(
+                    xc, S, icu, cnu, m, gap if displacements else -two_r, overlap_limit, s_r)
+                stretched |= np.uint8(m < nb)  # the quiet bridges are intact and stretched
+                fused = bad == 0 and breaking == 0 and not (reform and touching_any != 0)
+                if fused:
+                    _step_forces(S, force, icu, vc, lo, hi, m, ct, table, f_contact, rho, damp)
+            if not fused:  # step 0, a rupture, re-forming, a guard, another law: pass by pass
+                # gaps, and flags over them (every loop below without a branch vectorizes)
+                if _gaps(xc, S, m, displacements, gap, two_r, overlap_limit):  # the last offending bridge decides the status
+                    for i in range(m):
+                        if not np.isfinite(S[i]):
+                            status[c] = NONFINITE
+                        elif -S[i] > overlap_limit:
+                            status[c] = OVERLAP
+                    break
+                if k == 0:
+                    for i in range(nb):
+                        if not ic[i]:
+                            n_ev = _event(ev_i, ev_f, n_ev, c, k, CUT, i, -1, 0.0,
+                                          *_ends(x, s0, i, spacing, displacements))
+                        sp[i] = S[i]
+                breaking = np.uint8(0)
+                touching_any = np.uint8(0)
+                contact_change = np.uint8(0)
                 for i in range(m):
                     s_i = S[i]
-                    if ic[i] and s_i > s_r:
-                        if k > 0:
-                            frac = (s_r - sp[i]) / (s_i - sp[i])
-                            rupture_t[b0 + i] = (k - 1 + frac) * dt
-                        else:
-                            rupture_t[b0 + i] = 0.0
-                        ic[i] = False
-                        n_ev = _event(ev_i, ev_f, n_ev, c, k, RUPTURE, i, -1, rupture_t[b0 + i],
-                                      *_ends(x, s0, i, spacing, displacements))
-            if reform and touching_any != 0:  # after every rupture of the step
+                    touches = np.uint8(s_i <= 0)
+                    breaking |= icu[i] & np.uint8(s_i > s_r)
+                    touching_any |= touches
+                    contact_change |= touches ^ cnu[i]
+                # the capillary force of every bridge as if intact (contact value for S <= 0)
+                if bagheri:
+                    _bagheri_forces(S, force, m, ct, table, f_contact)
+                else:
+                    for i in range(m):
+                        s_i = S[i]
+                        force[i] = cap_force(s_i, law, cc, table) if s_i > 0 else f_contact
+                if k == 0:
+                    for i in range(nb):
+                        f0c[i] = force[i]
+                if breaking != 0:  # rupture: the first step with S > S_r; time interpolated in the step
+                    for i in range(m):
+                        s_i = S[i]
+                        if ic[i] and s_i > s_r:
+                            if k > 0:
+                                frac = (s_r - sp[i]) / (s_i - sp[i])
+                                rupture_t[b0 + i] = (k - 1 + frac) * dt
+                            else:
+                                rupture_t[b0 + i] = 0.0
+                            ic[i] = False
+                            n_ev = _event(ev_i, ev_f, n_ev, c, k, RUPTURE, i, -1, rupture_t[b0 + i],
+                                          *_ends(x, s0, i, spacing, displacements))
+                if reform and touching_any != 0:  # after every rupture of the step
+                    for i in range(m):
+                        if not ic[i] and S[i] <= 0:
+                            ic[i] = True
+                            n_reformed[c] += 1
+                            n_ev = _event(ev_i, ev_f, n_ev, c, k, REFORM, i, -1, t,
+                                          *_ends(x, s0, i, spacing, displacements))
+                stretched = np.uint8(m < nb)  # the quiet bridges are intact and stretched
                 for i in range(m):
-                    if not ic[i] and S[i] <= 0:
-                        ic[i] = True
-                        n_reformed[c] += 1
-                        n_ev = _event(ev_i, ev_f, n_ev, c, k, REFORM, i, -1, t,
-                                      *_ends(x, s0, i, spacing, displacements))
-            stretched = np.uint8(m < nb)  # the quiet bridges are intact and stretched
-            for i in range(m):
-                intact_i = icu[i]
-                force[i] = force[i] if intact_i != 0 else 0.0
-                stretched |= intact_i & np.uint8(S[i] > 0)
-            if unreached > 0:  # the front, for every eps
+                    intact_i = icu[i]
+                    force[i] = force[i] if intact_i != 0 else 0.0
+                    stretched |= intact_i & np.uint8(S[i] > 0)
+                if touching_any != 0:  # clipped Hertz force on the bridges in contact
+                    _contact_forces(S, force, vc, m, rho, damp)
+            if unreached > 0:  # the front, for every eps (from the capillary force)
                 front_hit = False
-                for i in range(first_unreached, m):
-                    fcap = force[i]
+                scan = first_unreached
+                for i in range(scan, m):
+                    # the capillary force: without the Hertz part, the contact value for S <= 0
+                    fcap = force[i] if S[i] > 0 else (f_contact if ic[i] else 0.0)
                     if fcap != f0c[i] and not (ascending and reached[last, b0 + i]):
                         ratio = fcap / f0c[i]
                         dev = abs(ratio - 1.0) if two_sided else abs(ratio) - 1.0
@@ -351,15 +473,10 @@ def advance(chains, state, buffers, max_steps):
                         first_unreached += 1
                 if front_hit:  # events by eps, then bridge
                     for e in range(n_eps):
-                        for i in range(m):
+                        for i in range(scan, m):
                             if reached[e, b0 + i] and front_t[e, b0 + i] == t:
                                 n_ev = _event(ev_i, ev_f, n_ev, c, k, FRONT, i, e, t,
                                               *_ends(x, s0, i, spacing, displacements))
-            if touching_any != 0:  # clipped Hertz force on the bridges in contact
-                for i in range(m):
-                    s_i = S[i]
-                    if s_i <= 0:
-                        force[i] = force[i] + contact_force(-s_i, -(vc[i + 1] - vc[i]), rho, damp)
             if contact_change != 0:
                 for i in range(m):
                     touching = S[i] <= 0

@@ -4,6 +4,9 @@
   evaluated; with and without it the state, events and snapshots are identical, also
   while the front is still inside the chain, with --end settled, --positions
   displacements, and where it must not engage (--noise, --naive-spacing);
+* the two-pass step (kernel._gaps_and_flags, kernel._step_forces, the law only between
+  the first and last intact stretched bridge): identical to the step pass by pass, on
+  whole runs and on random gaps, contacts and bridge states;
 * the fast engine still equals the YADE plugin byte for byte on such runs;
 * the SIMD C reference (bench/reference_simd.c) ends in the fast engine's final state;
 * rundir.RunWriter.snapshot writes the bytes of the per-value formatting it replaced.
@@ -23,12 +26,13 @@ import rundir
 from conftest import ROOT, chain_yade, fast_chain
 
 
-def _run(params, skip, chunk):
+def _run(params, skip, chunk, two_pass=True):
     """Whole batch through kernel.advance; (state, every event row, every snapshot row)."""
     specs = [parameters.RunSpec("fast", p, parameters.OutputOptions(snapshot_every=37))
              for p in params]
     chains, state = batch.pack(specs)
     chains.ipar[:, kernel.I_SKIP_QUIET] = int(skip)
+    chains.ipar[:, kernel.I_TWO_PASS] = int(two_pass)
     buf = batch.buffers(chains)
     events, snaps, quiet_seen = [], [], []
     while np.any(state.status == kernel.RUNNING):
@@ -73,6 +77,70 @@ def test_quiet_tail_changes_no_bit(name):
         assert all(int(q[0]) == p.n - 1 for q in quiet)
     elif name == "front-inside":
         assert skipped and int(fast.quiet[0]) < p.n - 1  # the tail never moved
+
+
+def _assert_same_runs(a, b):
+    (sa, eva, sna, _), (sb, evb, snb, _) = a, b
+    for field in kernel.State._fields:
+        if field not in ("work_s", "work_f"):
+            assert _same(getattr(sa, field), getattr(sb, field)), field
+    assert len(eva) == len(evb)
+    for x, y in zip(eva + sna, evb + snb):
+        for u, w in zip(x, y):
+            assert _same(u, w)
+
+
+TWO_PASS_VARIANTS = dict(VARIANTS, **{
+    "scattered": dict(n=200, alpha=1.2),  # intact bridges left behind the front
+    "paper-literal": dict(n=60, alpha=2.0, front_criterion="paper-literal",
+                          front_eps=(0.3, 0.01, 0.1)),  # unsorted eps
+    "alpha-4.5": dict(n=80, alpha=4.5),
+})
+
+
+@pytest.mark.parametrize("name", TWO_PASS_VARIANTS)
+def test_two_pass_step_changes_no_bit(name):
+    p = parameters.make(**TWO_PASS_VARIANTS[name])
+    _assert_same_runs(_run([p], True, 501, two_pass=True), _run([p], True, 501, two_pass=False))
+
+
+def test_two_pass_forces_equal_the_passes_one_by_one():
+    """_gaps_and_flags + _step_forces against _gaps, the flags, _bagheri_forces, the intact
+    mask and _contact_forces on random chains: every bit, every flag, lo/hi."""
+    rng = np.random.default_rng(19)
+    d = parameters.derive(parameters.make(n=8, alpha=2.0))
+    ct = tuple(float(c) for c in d.coeffs[:6])
+    table = np.zeros((2, 2))
+    two_r, s_r, overlap = 2e-6, d.S_r, 0.5e-6
+    for trial in range(400):
+        m = int(rng.integers(1, 70))
+        S0 = rng.choice([-1e-8, -1e-9, 0.0, 1e-9, 0.5 * s_r, 0.99 * s_r, 1.01 * s_r], m + 1)
+        S0 = S0 * (1 + 0.1 * rng.normal(size=m + 1)) if trial % 2 else S0
+        x = np.concatenate([[0.0], np.cumsum(two_r + S0[:m])])
+        v = rng.normal(size=m + 1) * rng.choice([0.0, 1e-3, 1.0])
+        intact = rng.random(m) < rng.choice([0.0, 0.1, 0.5, 1.0])
+        contact = rng.random(m) < 0.5
+        S = np.zeros(m)
+        flags = kernel._gaps_and_flags(x, S, intact.view(np.uint8), contact.view(np.uint8),
+                                       m, -two_r, overlap, s_r)
+        bad, breaking, touching, change, stretched, lo, hi = flags
+        S_ref = np.zeros(m)
+        assert bool(bad) == kernel._gaps(x, S_ref, m, False, 0.0, two_r, overlap)
+        assert np.array_equal(S, S_ref)
+        assert bool(breaking) == bool(np.any(intact & (S > s_r)))
+        assert bool(touching) == bool(np.any(S <= 0))
+        assert bool(change) == bool(np.any((S <= 0) != contact))
+        pulls = np.flatnonzero(intact & (S > 0))
+        assert bool(stretched) == (pulls.size > 0)
+        assert (lo, hi) == ((pulls[0], pulls[-1]) if pulls.size else (m, -1))
+        force = np.full(m, np.nan)
+        kernel._step_forces(S, force, intact.view(np.uint8), v, lo, hi, m, ct, table,
+                            d.contact_force, d.rho, d.damp)
+        ref = np.zeros(m)
+        kernel._bagheri_forces(S, ref, m, ct, table, d.contact_force)
+        ref = np.where(intact, ref, 0.0)
+        kernel._contact_forces(S, ref, v, m, d.rho, d.damp)
+        assert np.array_equal(force.view(np.int64), ref.view(np.int64)), trial  # -0.0 too
 
 
 def test_quiet_tail_in_a_batch():
