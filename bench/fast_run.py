@@ -9,6 +9,11 @@ prints `RESULT-JSON:{...}`: the compile/load time, the kernel time (the
 summary's wall_time_s), the run time including output, the step count,
 the peak RSS of the process (VmHWM, bench/rss.py) and the size of the
 snapshot file.
+
+What a process pays once for all its runs is timed apart, as the kernel's
+load is: `setup_s` is the provenance every summary carries (`git describe`
+and the hash of the run code, computed once per process and cached), taken
+before the run; `total_s` is the run itself, output included.
 """
 import argparse
 import json
@@ -23,6 +28,7 @@ import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 import numba_cache  # noqa: E402
 import parameters  # noqa: E402
+import provenance  # noqa: E402
 from rss import peak_rss_kb  # noqa: E402
 
 numba_cache.configure()  # before kernel is imported
@@ -39,6 +45,9 @@ def main(argv=None):
     import batch
     imported = time.perf_counter() - t0
     compile_s = batch.warm_up()
+    t0 = time.perf_counter()
+    provenance.versions()  # once per process (cached): git describe, code hash
+    setup_s = time.perf_counter() - t0
     p = parameters.make(n=args.n, alpha=args.alpha)
     with tempfile.TemporaryDirectory(prefix="bench-fast-") as tmp:
         out = Path(args.out) if args.out else Path(tmp) / "run"
@@ -52,9 +61,9 @@ def main(argv=None):
     s = res.summary
     print("RESULT-JSON:" + json.dumps({
         "engine": "fast", "n": args.n, "alpha": args.alpha, "steps": s["steps"],
-        "import_s": imported, "compile_s": compile_s, "kernel_s": s["wall_time_s"],
-        "total_s": total, "ended_by": s["ended_by"], "snapshot_bytes": snap_bytes,
-        "peak_rss_kb": peak_rss_kb()}), flush=True)
+        "import_s": imported, "compile_s": compile_s, "setup_s": setup_s,
+        "kernel_s": s["wall_time_s"], "total_s": total, "ended_by": s["ended_by"],
+        "snapshot_bytes": snap_bytes, "peak_rss_kb": peak_rss_kb()}), flush=True)
 
 
 if __name__ == "__main__":

@@ -68,25 +68,55 @@ def pack(specs):
     return kernel.Chains(s_off, b_off, fpar, ipar, coeffs, tables, potentials, eps), state
 
 
-def buffers(chains, events=None, snapshot_rows=None):
-    """kernel.Buffers sized for `chains` (or for the given numbers of rows)."""
+def buffers(chains, events=None, snapshot_rows=None, chunk_steps=CHUNK_STEPS):
+    """kernel.Buffers sized for `chains` (or for the given numbers of rows).
+
+    Big enough for the snapshots of one kernel.advance of `chunk_steps` steps
+    and for many events, within the caps of before (SNAP_ROWS, 2**16 events):
+    a call that would overflow returns early, so the sizes bound the memory,
+    not the steps. A few MB of np.zeros cost little but not nothing (freed
+    and taken again, their pages fault anew): no more than a chunk needs.
+    """
     nb_max = int(np.max(np.diff(chains.b_off)))
-    ev_cap = events or max(1 << 16, 8 * nb_max * (chains.eps.size + 4))
-    snap_cap = snapshot_rows or max(SNAP_ROWS, 4 * int(np.max(np.diff(chains.s_off))))
+    n = np.diff(chains.s_off)
+    every = np.maximum(chains.ipar[:, kernel.I_SNAP_EVERY], 1)
+    per_chunk = chunk_steps // every + 4  # a chain's snapshots in one chunk, with the last
+    ev_cap = events or max(8 * nb_max * (chains.eps.size + 4),
+                           min(1 << 16, 64 * int(np.sum(n - 1)) * (chains.eps.size + 4)))
+    snap_cap = snapshot_rows or max(4 * int(np.max(n)),
+                                    min(SNAP_ROWS, int(np.sum(n * per_chunk))))
+    snap_n = max(2 * len(n), min(snap_cap // 2, int(np.sum(per_chunk)) + 2 * len(n)))
     return kernel.Buffers(np.zeros((ev_cap, 5), dtype=np.int64), np.zeros((ev_cap, 3)),
-                          np.zeros((snap_cap // 2, 3), dtype=np.int64), np.zeros(snap_cap // 2),
+                          np.zeros((snap_n, 3), dtype=np.int64), np.zeros(snap_n),
                           np.zeros(snap_cap), np.zeros(snap_cap))
 
 
 def _flush(writers, sizes, eps, buf, n_ev, n_snap):
-    for r in range(n_ev):
-        c, k, kind, bridge, e = (int(a) for a in buf.ev_i[r])
-        writers[c].event(k, buf.ev_f[r, 0], rundir.EVENT_KINDS[kind], bridge + 1,
-                         eps[e] if e >= 0 else None, buf.ev_f[r, 1], buf.ev_f[r, 2])
-    for r in range(n_snap):
-        c, k, row = (int(a) for a in buf.snap_i[r])
-        writers[c].snapshot(k, buf.snap_f[r], buf.snap_x[row:row + sizes[c]],
-                            buf.snap_v[row:row + sizes[c]])
+    """Hand the rows of one kernel.advance to their chains' writers, column-wise
+    (RunWriter.events / snapshots: the bytes of event / snapshot row by row)."""
+    if n_ev:
+        ev_i, ev_f = buf.ev_i[:n_ev], buf.ev_f[:n_ev]
+        eps_or_none = [float(e) for e in eps] + [None]  # eps index -1: no eps
+        for c, rows in _by_chain(ev_i[:, 0]):
+            i, f = ev_i[rows], ev_f[rows]
+            writers[c].events(i[:, 1], f[:, 0], [rundir.EVENT_KINDS[k] for k in i[:, 2].tolist()],
+                              i[:, 3] + 1, [eps_or_none[e] for e in i[:, 4].tolist()],
+                              f[:, 1], f[:, 2])
+    if n_snap:
+        snap_i, snap_t = buf.snap_i[:n_snap], buf.snap_f[:n_snap]
+        for c, rows in _by_chain(snap_i[:, 0]):
+            cells = snap_i[rows, 2][:, None] + np.arange(sizes[c])  # (snapshots, spheres)
+            writers[c].snapshots(snap_i[rows, 1], snap_t[rows], buf.snap_x[cells],
+                                 buf.snap_v[cells])
+
+
+def _by_chain(chain):
+    """(chain, its row indices in order) for every chain in the column `chain`."""
+    if chain.size and chain[0] == chain[-1] and np.all(chain == chain[0]):
+        return [(int(chain[0]), slice(None))]
+    order = np.argsort(chain, kind="stable")
+    cut = np.flatnonzero(np.diff(chain[order])) + 1
+    return [(int(chain[r[0]]), r) for r in np.split(order, cut)]
 
 
 def run_batch(specs, progress=None, chunk_steps=CHUNK_STEPS, draw=None):
@@ -99,7 +129,7 @@ def run_batch(specs, progress=None, chunk_steps=CHUNK_STEPS, draw=None):
     if any(tuple(s.params.front_eps) != tuple(specs[0].params.front_eps) for s in specs):
         raise ValueError("all chains of a batch need the same front_eps")
     chains, state = pack(specs)
-    buf = buffers(chains)
+    buf = buffers(chains, chunk_steps=chunk_steps)
     nc = len(specs)
     finished = [outcome.Finished(s) for s in specs]
     writers = []

@@ -232,8 +232,8 @@ def validate(p):
     if p.capillary == "bagheri":
         theta = math.radians(p.theta_deg)
         if not capillary.in_bagheri_domain(p.volume, p.radius, theta):
-            with np.errstate(all="ignore"):
-                v = p.volume / p.radius ** 3
+            with np.errstate(all="ignore"):  # numpy: R^3 may overflow to inf, never raise
+                v = np.float64(p.volume) / np.float64(p.radius) ** 3
             where = f"V/R^3 = {v:.4g}, theta = {p.theta_deg:g} deg"
             # blame what is outside: the angle, or the volume (relative to the radius)
             culprit = ("--theta-deg" if capillary.in_bagheri_domain(p.volume, p.radius, 0.0)

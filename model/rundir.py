@@ -17,16 +17,19 @@ joins spheres i and i+1.
 """
 import errno
 import functools
-import gzip
 import hashlib
-import io
+import itertools
 import json
 import os
 import re
 import shutil
 import socket
+import struct
 import tempfile
+import threading
 import uuid
+import zlib
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -175,12 +178,140 @@ def _fmt(x):
     return "" if x is None else repr(float(x))
 
 
-def _fsync_dir(path):
+def _reprs(values):
+    """[repr(float(a)) for a in values], computed in C: repr of the whole list, split.
+    No float's repr holds ", " (digits, '.', 'e', sign, 'inf', 'nan')."""
+    text = repr(np.asarray(values, float).ravel().tolist())[1:-1]
+    return text.split(", ") if text else []
+
+
+def _fsync_path(path):
+    """fsync a file or a directory by its path."""
     fd = os.open(path, os.O_RDONLY)
     try:
         os.fsync(fd)
     finally:
         os.close(fd)
+
+
+_fsync_dir = _fsync_path
+
+_POOL = {}
+_POOL_LOCK = threading.Lock()
+
+
+def _pool():
+    """This process's threads for fsync (one pool per pid: a pool from before a fork has
+    no threads in the child). fsync drops the GIL, so a file's fsync runs while the
+    next file is written, and fsyncs that wait together share the journal commit
+    they wait for: a commit waits about as long as for one fsync, not for five
+    (more so on a busy machine, where each wait costs a wake-up)."""
+    with _POOL_LOCK:
+        pool = _POOL.get(os.getpid())
+        if pool is None:
+            _POOL.clear()
+            pool = _POOL[os.getpid()] = ThreadPoolExecutor(4, thread_name_prefix="rundir")
+        return pool
+
+
+def _wait(futures):
+    """Wait for all `futures`, then raise the first one's exception if any failed."""
+    errors = [f.exception() for f in futures]
+    for exc in errors:
+        if exc is not None:
+            raise exc
+
+
+# gzip.GzipFile(filename="", mode="wb", compresslevel=1, mtime=0)'s header: no file name,
+# mtime 0 (same inputs, same bytes), XFL 4 (fastest level), OS 255 (unknown)
+_GZIP_LEVEL = 1
+_GZIP_HEADER = b"\x1f\x8b\x08\x00\x00\x00\x00\x00\x04\xff"
+
+
+class _Stream:
+    """A text file of a run being written: its bytes, gzip'ed if `gz` (the header of
+    gzip.GzipFile(filename="", mtime=0, compresslevel=1)), and their SHA-256.
+
+    deflate's output depends on how its input is cut, so the text is compressed
+    in blocks of exactly BLOCK bytes (the last one shorter), whatever the sizes
+    of the writes: the same text gives the same bytes, written row by row (the
+    YADE plugin) or a chunk at a time (the fast engine). The bytes are hashed as
+    they are written (no second read). close() ends the file and hands its
+    fsync and close to a worker thread (_pool) while the caller goes on; wait()
+    returns once that is done and raises its OSError.
+    """
+
+    BLOCK = 1 << 16
+
+    def __init__(self, path, gz=False):
+        self._raw = open(path, "wb")
+        self._sha = hashlib.sha256()
+        self._text, self._chars, self._rest, self._job = [], 0, b"", None
+        self.closed = False
+        self._z = None
+        if gz:  # level 1 compresses 4x faster than 6 for a 30 % larger file
+            self._z = zlib.compressobj(_GZIP_LEVEL, zlib.DEFLATED, -zlib.MAX_WBITS,
+                                       zlib.DEF_MEM_LEVEL, 0)
+            self._crc = self._size = 0
+            self._put(_GZIP_HEADER)
+
+    def write(self, text):
+        self._text.append(text)
+        self._chars += len(text)
+        if self._chars >= self.BLOCK:
+            self._send(False)
+
+    def _send(self, last):
+        data = self._rest + "".join(self._text).encode()
+        self._text, self._chars = [], 0
+        cut = len(data) if last else len(data) - len(data) % self.BLOCK
+        data, self._rest = data[:cut], data[cut:]
+        if self._z is not None:
+            self._crc = zlib.crc32(data, self._crc)
+            self._size += len(data)
+            view = memoryview(data)
+            data = b"".join([self._z.compress(view[i:i + self.BLOCK])
+                             for i in range(0, len(view), self.BLOCK)])
+            if last:
+                data += self._z.flush() + struct.pack("<LL", self._crc, self._size & 0xFFFFFFFF)
+        self._put(data)
+
+    def _put(self, data):
+        self._raw.write(data)
+        self._sha.update(data)
+
+    def _sync(self):
+        self._raw.flush()
+        os.fsync(self._raw.fileno())
+        self._raw.close()
+
+    def close(self):
+        """Write the rest and end the file; its fsync and close run in a worker."""
+        if not self.closed:
+            self.closed = True
+            self._send(True)
+            self._job = _pool().submit(self._sync)
+
+    def digest(self):
+        """SHA-256 (hex) of the whole file (once closed)."""
+        return self._sha.hexdigest()
+
+    def wait(self):
+        """Once closed: wait for the fsync, raise its OSError if it failed."""
+        if self._job is not None:
+            self._job.result()
+
+    def abort(self):
+        """Stop: wait for a fsync under way, close the file; never raises."""
+        self.closed = True
+        try:
+            self.wait()
+        except Exception:  # e.g. a full disk: the file goes anyway
+            pass
+        try:
+            self._raw.close()
+        except Exception:
+            pass
 
 
 def atomic_write(path, write):
@@ -216,7 +347,10 @@ def _sha256(path):
 class RunWriter:
     """Writes one run directory atomically; use as a context manager.
 
-    Events and snapshots stream to disk as they happen (memory stays O(n)).
+    Events and snapshots stream to disk as they happen (memory stays O(n)),
+    through _Stream (hashed as written; the gzip in fixed blocks, so the bytes do
+    not depend on how the rows came: row by row, event/snapshot, or a kernel
+    chunk at a time, events/snapshots).
     `commit(summary, x, v, fragment)` writes final.csv and summary.json and
     renames the directory into place; leaving the block without commit (an
     error, Ctrl-C) removes the temporary directory. Creating a writer removes
@@ -226,7 +360,7 @@ class RunWriter:
     def __init__(self, out_dir):
         self.out = Path(out_dir).resolve()
         self.committed = False
-        self._events = self._snap = self._snap_raw = None
+        self._events = self._snap = None
         self.out.parent.mkdir(parents=True, exist_ok=True)
         clean_leftovers(self.out.parent)
         self.tmp = self.out.parent / temp_name(self.out.name)
@@ -238,14 +372,9 @@ class RunWriter:
             raise
 
     def _open(self):
-        self._events = open(self.tmp / "events.csv", "w")
+        self._events = _Stream(self.tmp / "events.csv")
         self._events.write(",".join(EVENT_COLUMNS) + "\n")
-        raw = open(self.tmp / "snapshots.csv.gz", "wb")
-        # mtime=0 and no file name in the gzip header: same inputs, same bytes; level 1
-        # compresses 4x faster than 6 for a 30 % larger file (writing cost as much as computing)
-        self._snap_raw = raw
-        self._snap = io.TextIOWrapper(gzip.GzipFile(filename="", mode="wb", fileobj=raw,
-                                                    compresslevel=1, mtime=0))
+        self._snap = _Stream(self.tmp / "snapshots.csv.gz", gz=True)
         self._snap.write(",".join(SNAPSHOT_COLUMNS) + "\n")
 
     @property
@@ -258,6 +387,19 @@ class RunWriter:
         self._events.write(f"{step},{_fmt(t)},{kind},{bridge},{_fmt(eps)},"
                            f"{_fmt(x_left)},{_fmt(x_right)}\n")
 
+    def events(self, step, t, kind, bridge, eps, x_left, x_right):
+        """Many events at once, in order: the bytes of event() row by row. Columns of
+        one length: step, bridge ints; t, x_left, x_right floats; kind names; eps
+        floats or None. Each float column in one repr (_reprs)."""
+        step = np.asarray(step, np.int64).tolist()
+        if not step:
+            return
+        memo = {}
+        eps = [memo[e] if e in memo else memo.setdefault(e, _fmt(e)) for e in eps]
+        self._events.write("\n".join(map(",".join, zip(
+            map(str, step), _reprs(t), kind, map(str, np.asarray(bridge, np.int64).tolist()),
+            eps, _reprs(x_left), _reprs(x_right)))) + "\n")
+
     def snapshot(self, step, t, x, v):
         """Rows `step,t,sphere,x,v` of every sphere; numbers as repr (shortest round trip).
         repr of a list of floats is the repr of each, computed in C: one call per array."""
@@ -267,28 +409,49 @@ class RunWriter:
         self._snap.write(head + ("\n" + head).join(map(",".join, zip(_sphere_numbers(len(xs)),
                                                                         xs, vs))) + "\n")
 
-    def _close_streams(self):
-        for f in (self._events, self._snap, self._snap_raw):
-            if f is not None and not f.closed:
-                f.close()
+    def snapshots(self, steps, t, x, v):
+        """Many snapshots of one chain at once: the bytes of snapshot(steps[j], t[j],
+        x[j], v[j]) for every j; x, v of shape (len(steps), n). Each array in one
+        repr (_reprs)."""
+        x, v = np.asarray(x, float), np.asarray(v, float)
+        if x.size == 0:
+            return
+        n = x.shape[1]
+        heads = [f"{k},{s}," for k, s in zip(np.asarray(steps, np.int64).tolist(), _reprs(t))]
+        cells = [f"{i}," for i in _sphere_numbers(n)] * len(heads)
+        rows = map("".join, zip((h for h in heads for _ in range(n)), cells, _reprs(x),
+                                 itertools.repeat(","), _reprs(v)))
+        self._snap.write("\n".join(rows) + "\n")
 
     def commit(self, summary, x, v, fragment):
-        """Write final.csv and summary.json, fsync everything, rename into place."""
-        self._close_streams()
-        with open(self.tmp / "final.csv", "w") as f:
-            f.write(",".join(FINAL_COLUMNS) + "\n")
-            for i, (a, b, c) in enumerate(zip(x, v, fragment), start=1):
-                f.write(f"{i},{_fmt(a)},{_fmt(b)},{int(c)}\n")
-        for name in DATA_FILES:
-            with open(self.tmp / name, "rb+") as f:
-                os.fsync(f.fileno())
-        summary = dict(summary, files={name: _sha256(self.tmp / name) for name in DATA_FILES})
-        summary["summary_sha256"] = summary_digest(summary)
-        with open(self.tmp / "summary.json", "w") as f:
-            f.write(json.dumps(summary, indent=2, allow_nan=False) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-        _fsync_dir(self.tmp)
+        """Write final.csv and summary.json, fsync everything, rename into place.
+
+        Every file and the directory are fsync'ed before the rename, the parent
+        after it; the fsyncs run in threads (_pool), each as soon as its file is
+        written, so they overlap the writing of the next file and one another."""
+        for stream in (self._events, self._snap):
+            stream.close()
+        syncs = []
+        try:
+            x, v = _reprs(x), _reprs(v)
+            final = (",".join(FINAL_COLUMNS) + "\n" + "".join(
+                f"{i},{a},{b},{int(c)}\n"
+                for i, a, b, c in zip(_sphere_numbers(len(x)), x, v, fragment))).encode()
+            with open(self.tmp / "final.csv", "wb") as f:
+                f.write(final)
+            syncs.append(_pool().submit(_fsync_path, self.tmp / "final.csv"))
+            digests = {"events.csv": self._events.digest(),
+                       "final.csv": hashlib.sha256(final).hexdigest(),
+                       "snapshots.csv.gz": self._snap.digest()}
+            summary = dict(summary, files={name: digests[name] for name in DATA_FILES})
+            summary["summary_sha256"] = summary_digest(summary)
+            with open(self.tmp / "summary.json", "w") as f:
+                f.write(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+            picture = [self.tmp / "final.png"] if (self.tmp / "final.png").is_file() else []
+            syncs += [_pool().submit(_fsync_path, path)
+                      for path in (self.tmp / "summary.json", *picture, self.tmp)]
+        finally:
+            _wait(syncs + [f._job for f in (self._events, self._snap) if f._job is not None])
         self._move_into_place()
         self.committed = True
         return self.out
@@ -324,11 +487,10 @@ class RunWriter:
         raise FileExistsError(errno.EEXIST, "another writer keeps replacing it", str(self.out))
 
     def abort(self):
-        """Close everything and remove the temporary directory; never raises."""
-        try:
-            self._close_streams()
-        except Exception:  # e.g. a full disk while flushing: the directory goes anyway
-            pass
+        """Stop the streams and remove the temporary directory; never raises."""
+        for stream in (self._events, self._snap):
+            if stream is not None:
+                stream.abort()
         shutil.rmtree(self.tmp, ignore_errors=True)
 
     def __enter__(self):
