@@ -68,6 +68,8 @@ BAD_OPTIONS = [
     (["--theta-deg", "89.9", "--allow-extrapolation"], "--theta-deg"),
     (["--young", "1e-300"], "--young"),
     (["--radius", "1e3", "--allow-extrapolation"], "--radius"),
+    (["--radius", "5.6e102"], "--volume"),  # R^3 overflows: V/R^3 = 0, outside the fit
+    (["--radius", "5.6e102", "--allow-extrapolation"], "--radius"),
     (["--density", "1e-300"], "--density"),
     (["--noise", "1"], "--noise"),
     (["--volume", "1e-3", "--allow-extrapolation"], "--volume"),
