@@ -23,7 +23,8 @@ ROOT = Path(__file__).resolve().parent
 LAYERS = (
     ("laws", ("contact-laws",)),
     ("model", ("model",)),
-    ("engines", ("fast-engine", "yade-scripts")),
+    ("engines", ("fast-engine",)),
+    ("yade", ("yade-scripts",)),
     ("sweeps", ("sweeps",)),
     ("analysis", ("postprocess",)),
     ("tools", ("bench",)),

@@ -13,7 +13,10 @@ statements such as an `if` block count as one). The stamps themselves
 cost ~0.1-0.3 us each and are included. In the same process it also times
 the loop without our engine (ForceResetter + NewtonIntegrator, and with a
 PyRunner that calls an empty method, with and without the thread-state
-keeper) so the whole step is accounted for. Prints `RESULT-JSON:{...}`.
+keeper) so the whole step is accounted for, and (`api`) what one call into
+YADE costs (addF, state.vel, coordsAndDisplacements, BulkStates.read) and
+the compiled step, with the addF calls and spheres in contact per step of a
+whole run. Prints `RESULT-JSON:{...}`.
 """
 import argparse
 import ast
@@ -101,6 +104,59 @@ def overheads(p, d, n_steps, reps):
             for name, v in rows.items()}
 
 
+def api_costs(p, d, reps=2000):
+    """What a step calls into YADE: microseconds per call (timeit, best of 5, main thread)
+    and calls per step of a whole run (counted in a separate, untimed run)."""
+    import timeit
+    import numpy as np
+    import yade._utils
+    import bridge_engine
+    import bridge_step as bs
+
+    class Counted(bridge_engine.BridgeEngine):
+        """Counts addF calls and spheres in contact (untimed)."""
+        add_calls = contact_spheres = 0
+
+        def _step(self):
+            super()._step()
+            if self._add_force is not None and not hasattr(self, "_real_add"):
+                self._real_add = self._add_force
+                self._add_force = self._counted_add
+            touching = np.concatenate(([False], self._S <= 0, [False]))
+            self.contact_spheres += int(np.count_nonzero(touching[1:] | touching[:-1]))
+
+        def _counted_add(self, j, f):
+            self.add_calls += 1
+            self._real_add(j, f)
+
+    scene.build_chain(p, d, parameters.initial_positions(p, d))
+    engine = Counted(p, d)
+    engine.keep_thread_state = False  # paused and resumed below
+    scene.attach(engine)
+    O.run()
+    O.wait()
+    steps = O.iter
+    states, add, coords = engine.states, O.forces.addF, yade._utils.coordsAndDisplacements
+    bulk = bridge_engine.bulk_states(p.n)
+    x = np.asarray(coords(0)[0], float)
+    fw, bw, ids, ip, par, table = (np.array(a) for a in engine._args)
+    ip[bs.I_FRONT_DONE] = 1  # the front is done after most of a run's steps
+    ip[bs.I_HAVE_VEL] = 1
+    v = fw[bs.VEL]
+    tests = {
+        "addF": lambda: add(3, (1e-12, 0.0, 0.0)),
+        "state.vel[0]": lambda: states[3].vel[0],
+        "coordsAndDisplacements + fromiter": lambda: np.fromiter(coords(0)[0], float, p.n),
+        "bridge_step.forces": lambda: bs.forces(steps, x, v, fw, bw, ids, ip, par, table),
+    }
+    if bulk is not None:
+        tests["BulkStates.read"] = bulk.read
+    per_call = {name: 1e6 * min(timeit.repeat(fn, number=reps, repeat=5)) / reps
+                for name, fn in tests.items()}
+    return {"us_per_call": per_call, "addF_per_step": engine.add_calls / steps,
+            "contact_spheres_per_step": engine.contact_spheres / steps}
+
+
 def main(argv):
     ap = argparse.ArgumentParser(prog="yade -n -x bench/stage_profile.py",
                                  description=__doc__.split("\n\n")[1])
@@ -132,11 +188,12 @@ def main(argv):
     steps = O.iter
     stages = stage_timer.totals()
     loop = overheads(p, d, args.overhead_steps, args.reps)
+    api = api_costs(p, d)
     print("RESULT-JSON:" + json.dumps({
         "n": p.n, "alpha": args.alpha, "steps": steps,
         "cpu_us_per_step": cpu / steps * 1e6, "wall_us_per_step": wall / steps * 1e6,
         "stages_us_per_step": {k: v / steps / 1e3 for k, v in stages.items()},
-        "loop_us_per_step": loop}), flush=True)
+        "loop_us_per_step": loop, "api": api}), flush=True)
 
 
 main(sys.argv[1:])

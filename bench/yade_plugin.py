@@ -1,7 +1,7 @@
 """Benchmark run of the plugin scene (yade-scripts/chain.py + BridgeEngine) inside YADE.
 
     yade -n -x bench/yade_plugin.py --n 32 --alpha 2 [--max-steps K] [--param KEY=VALUE ...]
-                                    [--profile STATS] [--out DIR]
+                                    [--reads bulk|boost] [--cut B ...] [--profile STATS] [--out DIR]
 
 Builds the scene exactly as chain.py does (scene.build_chain, scene.attach),
 runs O.run() to the end of the cascade (or K steps) with a RunWriter, and
@@ -11,7 +11,14 @@ process. --profile wraps every step() call in cProfile (slower;
 use it for the breakdown, not for the timing). --out keeps the run
 directory (summary, events, snapshots) instead of discarding it, and adds
 the time of committing it (final.csv, summary.json, fsyncs) to the result:
-`total_s` is the loop (which streams the snapshots and events) plus that.
+`total_s` is the loop (which streams the snapshots and events) plus that. A
+run stopped by a numerical guard writes nothing and reports `error`.
+--reads boost reads positions and velocities with coordsAndDisplacements
+and state.vel instead of bridge_engine.BulkStates (the result says which
+was used); --cut B cuts bridge B (0-based; default 0) at t = 0. The setup
+outside the timed loop is reported too: `import_s` (importing the engine:
+numba, the compiled module) and `setup_s` (building the engine: MPI, the
+compiled functions loaded from numba's cache).
 """
 import argparse
 import inspect
@@ -28,7 +35,10 @@ import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 import yade  # noqa: E402
 
 import scene  # noqa: E402
+
+_t_import = time.perf_counter()
 from bridge_engine import BridgeEngine  # noqa: E402
+IMPORT_S = time.perf_counter() - _t_import
 import parameters  # noqa: E402
 import provenance  # noqa: E402
 import rundir  # noqa: E402
@@ -66,7 +76,10 @@ def run(args):
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="bench-yade-")) / "run"
     writer = rundir.RunWriter(out)
     scene.build_chain(p, d, parameters.initial_positions(p, d))
-    engine = BridgeEngine(p, d, writer, snapshot_every=args.snapshot_every)
+    BridgeEngine.bulk_reads = args.reads == "bulk"
+    t_setup = time.perf_counter()
+    engine = BridgeEngine(p, d, writer, snapshot_every=args.snapshot_every, cut=args.cut)
+    setup_s = time.perf_counter() - t_setup
     runner = Profiled(engine) if args.profile else engine
     scene.attach(runner)
     t0, c0 = time.perf_counter(), time.process_time()
@@ -81,8 +94,11 @@ def run(args):
               "seconds": seconds, "us_per_step": seconds / steps * 1e6,
               "cpu_seconds": cpu, "cpu_us_per_step": cpu / steps * 1e6,
               "ended_by": engine.ended_by if engine.done else "step_cap",
-              "peak_rss_kb": peak_rss_kb()}
-    if engine.done and args.out:
+              "reads": "bulk" if engine._bulk is not None else "boost",
+              "import_s": IMPORT_S, "setup_s": setup_s, "peak_rss_kb": peak_rss_kb()}
+    if engine.error or engine.exception is not None:  # a numerical guard, or a bug
+        result["error"] = engine.error or repr(engine.exception)
+    if engine.done and args.out and "error" not in result:
         t1 = time.perf_counter()
         outcome.finalize(writer, p, d, "yade", engine.result(),
                          provenance.versions(yade=yade.config.version))
@@ -107,6 +123,10 @@ def main(argv):
     ap.add_argument("--snapshot-every", type=int, default=200, help="snapshot period (steps)")
     ap.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                     help="another chain parameter (parameters.make), e.g. reform_bridges=1")
+    ap.add_argument("--reads", choices=("bulk", "boost"), default="bulk",
+                    help="positions and velocities: BulkStates (MPI, if there) or one call each")
+    ap.add_argument("--cut", type=int, nargs="+", default=[0], metavar="B",
+                    help="bridges cut at t = 0 (0-based)")
     ap.add_argument("--profile", default=None, help="write cProfile stats of step() here")
     ap.add_argument("--out", default=None, help="keep the run directory here")
     args = ap.parse_args(argv)
