@@ -91,6 +91,9 @@ def buffers(chains, events=None, snapshot_rows=None, chunk_steps=CHUNK_STEPS):
                           np.zeros(snap_cap), np.zeros(snap_cap))
 
 
+FLUSH_VALUES = 1 << 14  # sphere rows formatted per RunWriter.snapshots call (bounds memory)
+
+
 def _flush(writers, sizes, eps, buf, n_ev, n_snap):
     """Hand the rows of one kernel.advance to their chains' writers, column-wise
     (RunWriter.events / snapshots: the bytes of event / snapshot row by row)."""
@@ -105,9 +108,14 @@ def _flush(writers, sizes, eps, buf, n_ev, n_snap):
     if n_snap:
         snap_i, snap_t = buf.snap_i[:n_snap], buf.snap_f[:n_snap]
         for c, rows in _by_chain(snap_i[:, 0]):
-            cells = snap_i[rows, 2][:, None] + np.arange(sizes[c])  # (snapshots, spheres)
-            writers[c].snapshots(snap_i[rows, 1], snap_t[rows], buf.snap_x[cells],
-                                 buf.snap_v[cells])
+            rows = np.arange(n_snap)[rows]
+            # a few snapshots at a time: the text of a whole chunk would be tens of MB
+            per_call = max(1, FLUSH_VALUES // int(sizes[c]))
+            for part in range(0, rows.size, per_call):
+                r = rows[part:part + per_call]
+                cells = snap_i[r, 2][:, None] + np.arange(sizes[c])  # (snapshots, spheres)
+                writers[c].snapshots(snap_i[r, 1], snap_t[r], buf.snap_x[cells],
+                                     buf.snap_v[cells])
 
 
 def _by_chain(chain):
