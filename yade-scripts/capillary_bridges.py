@@ -966,13 +966,10 @@ class MindlinChainMonitor(ChainMonitor):
 
     def _step(self):
         self.bridges.check()
-        k = O.iter
-        dt = self.derived.dt
-        t = k * dt
-        state = self.gaps(k, t)
+        state = self.gaps_now()
         if state is None:
             return
-        x, S, _ = state
+        k, t, x, S = state
         if k == 0:
             self.started = time.perf_counter()
             self.event(0, 0.0, "cut", np.array(self.cut, dtype=int), x)

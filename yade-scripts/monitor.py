@@ -168,6 +168,13 @@ class ChainMonitor:
             return None
         return x, S, lo
 
+    def gaps_now(self):
+        """(k, t, x, S) at the current iteration (gaps), or None after a guard stopped."""
+        k = O.iter
+        t = k * self.derived.dt
+        state = self.gaps(k, t)
+        return None if state is None else (k, t, state[0], state[1])
+
     def event(self, k, t, kind, bridges, x, eps=None):
         if self.writer is not None:
             for b in np.atleast_1d(bridges):

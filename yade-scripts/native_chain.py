@@ -262,13 +262,10 @@ class NativeMonitor(ChainMonitor):
         return kinetic + potential + spring
 
     def _step(self):
-        k = O.iter
-        dt = self.derived.dt
-        t = k * dt
-        state = self.gaps(k, t)
+        state = self.gaps_now()
         if state is None:
             return
-        x, S, _ = state
+        k, t, x, S = state
         if k == 0 or not self._front_done:  # the front needs every force YADE applies
             exists, fcap = self.read_bridges()
         else:
@@ -280,7 +277,7 @@ class NativeMonitor(ChainMonitor):
         for b in gone.nonzero()[0]:
             dS = S[b] - self.S_prev[b]
             frac = (self.sCrit - self.S_prev[b]) / dS if dS > 0 else 1.0
-            tr = (k - 1 + min(max(frac, 0.0), 1.0)) * dt
+            tr = (k - 1 + min(max(frac, 0.0), 1.0)) * self.derived.dt
             if not math.isfinite(self.rupture_t[b]):
                 self.rupture_t[b] = tr
             self.n_ruptures += 1
