@@ -6,9 +6,10 @@ SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT_PKGS := yade python3-numpy python3-scipy python3-pandas python3-matplotlib \
             python3-pytest python3-numba python3-hypothesis python3-tqdm \
             python3-distributed python3-dask chromium ffmpeg \
-            xvfb xauth imagemagick libgl1-mesa-dri liggghts
+            xvfb xauth imagemagick libgl1-mesa-dri liggghts \
+            build-essential cmake libopenmpi-dev openmpi-bin ccache
 
-# one chain:  make chain ENGINE=yade|fast|yade-native|yade-mindlin|liggghts|liggghts-easo N=32 ALPHA=1.5 OUT=runs/x ARGS="--theta-deg 20"
+# one chain:  make chain ENGINE=yade|fast|yade-native|yade-mindlin|liggghts|liggghts-easo|liggghts-bagheri N=32 ALPHA=1.5 OUT=runs/x ARGS="--theta-deg 20"
 ENGINE ?= fast
 N      ?= 32
 ALPHA  ?= 1.5
@@ -30,13 +31,13 @@ SWEEP_ARGS = $(if $(SWEEP),"$(SWEEP)") --engine $(ENGINE) --alphas "$(ALPHAS)" -
              $(foreach g,$(GRID),--grid $(g)) --executor $(EXECUTOR) \
              $(if $(DASK_SCHEDULER),--scheduler $(DASK_SCHEDULER)) $(if $(JOBS),--jobs $(JOBS)) $(ARGS)
 
-.PHONY: help deps test run chain sweep aggregate batch-table paper figures crosscheck report \
+.PHONY: help deps liggghts-bagheri test run chain sweep aggregate batch-table paper figures crosscheck report \
         report-check bench clean gui-check theory bridges-example bridges-bench
 
 help:  ## this list
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
 
-deps:  ## install YADE and the python3-... packages (apt-get update first; quick if present)
+deps:  ## install YADE, the python3-... and build packages (apt-get update first), build liggghts-bagheri
 	@missing=$$(for p in $(APT_PKGS); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null \
 	  | grep -q '^install ok installed' || echo $$p; done); \
 	if [ -n "$$missing" ]; then \
@@ -44,6 +45,10 @@ deps:  ## install YADE and the python3-... packages (apt-get update first; quick
 	  $(SUDO) apt-get update -q && \
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q --no-install-recommends $$missing; \
 	else echo "deps: all installed"; fi
+	@$(PY) liggghts/build.py
+
+liggghts-bagheri:  ## LIGGGHTS 3.8.0 with the project's models, cached outside the checkout (first build ~15 min, then seconds)
+	$(PY) liggghts/build.py
 
 test: deps  ## run the test suite (pytest on /usr/bin/python3; no tests = failure)
 	$(PY) -m pytest -q -p no:cacheprovider tests
@@ -51,7 +56,7 @@ test: deps  ## run the test suite (pytest on /usr/bin/python3; no tests = failur
 run: deps  ## the default chain in YADE: n = 32, alpha = 1.5, output in runs/, with a picture
 	$(YADE) -n -x yade-scripts/chain.py --n 32 --alpha 1.5 --picture $(ARGS)
 
-chain: deps  ## one chain on ENGINE=yade|fast|yade-native|yade-mindlin|liggghts|liggghts-easo with N, ALPHA, OUT and ARGS="--option value ..."
+chain: deps  ## one chain on ENGINE=yade|fast|yade-native|yade-mindlin|liggghts|liggghts-easo|liggghts-bagheri with N, ALPHA, OUT and ARGS="--option value ..."
 ifeq ($(ENGINE),yade)
 	$(YADE) -n -x yade-scripts/chain.py $(CHAIN_ARGS)
 else ifeq ($(ENGINE),fast)
@@ -61,11 +66,13 @@ else ifeq ($(ENGINE),yade-native)
 else ifeq ($(ENGINE),yade-mindlin)
 	$(YADE) -n -x yade-scripts/chain.py --contact yade-mindlin $(CHAIN_ARGS)
 else ifeq ($(ENGINE),liggghts)
-	$(PY) yade-scripts/liggghts_chain.py $(CHAIN_ARGS)
+	$(PY) liggghts/liggghts_chain.py $(CHAIN_ARGS)
 else ifeq ($(ENGINE),liggghts-easo)
-	$(PY) yade-scripts/liggghts_chain.py --liggghts-model easo $(CHAIN_ARGS)
+	$(PY) liggghts/liggghts_chain.py --liggghts-model easo $(CHAIN_ARGS)
+else ifeq ($(ENGINE),liggghts-bagheri)
+	$(PY) liggghts/liggghts_chain.py --liggghts-model bagheri $(CHAIN_ARGS)
 else
-	@echo "error: ENGINE: unknown engine '$(ENGINE)' (valid: yade, fast, yade-native, yade-mindlin, liggghts, liggghts-easo)" >&2; exit 2
+	@echo "error: ENGINE: unknown engine '$(ENGINE)' (valid: yade, fast, yade-native, yade-mindlin, liggghts, liggghts-easo, liggghts-bagheri)" >&2; exit 2
 endif
 
 sweep: deps  ## run a parameter grid (resumable; parallel with make -jN); results/<SWEEP>.csv

@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parent
 LAYERS = (
     ("laws", ("contact-laws",)),
     ("model", ("model",)),
-    ("engines", ("fast-engine",)),
+    ("engines", ("fast-engine", "liggghts")),
     ("yade", ("yade-scripts",)),
     ("sweeps", ("sweeps",)),
     ("analysis", ("postprocess",)),
@@ -32,7 +32,7 @@ LAYERS = (
 FOLDERS = tuple(f for _, folders in LAYERS for f in folders)
 # the code that computes a run's numbers and files: a change anywhere in these
 # folders makes every run new (provenance.code_hash), so sweeps never reuse stale runs
-RUN_CODE = ("contact-laws", "model", "fast-engine", "yade-scripts")
+RUN_CODE = ("contact-laws", "model", "fast-engine", "liggghts", "yade-scripts")
 RUNS = ROOT / "runs"          # default home of run directories
 RESULTS = ROOT / "results"    # committed tables
 

@@ -24,12 +24,14 @@ def project_version():
 
 
 def code_hash():
-    """SHA-256 (16 hex digits) of every .py file in layout.RUN_CODE: the version of the
+    """SHA-256 (16 hex digits) of every .py and .h file (the LIGGGHTS model headers) in
+    layout.RUN_CODE: the version of the
     code that computes runs. A change to any of them makes every run new, so a sweep
     never reuses a result computed by other code."""
     if "code" not in _cache:
         h = hashlib.sha256()
-        paths = sorted(p for folder in layout.RUN_CODE for p in (layout.ROOT / folder).rglob("*.py")
+        paths = sorted(p for folder in layout.RUN_CODE for pattern in ("*.py", "*.h")
+                       for p in (layout.ROOT / folder).rglob(pattern)
                        if "__pycache__" not in p.parts)
         for path in paths:
             h.update(str(path.relative_to(layout.ROOT)).encode() + b"\0" + path.read_bytes() + b"\0")

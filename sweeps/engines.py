@@ -12,6 +12,7 @@ import sys
 
 import layout
 import options
+import parameters
 import rundir
 
 BATCH_MAX = 12
@@ -66,10 +67,10 @@ def yade_script(script, *extra):
 
 
 def liggghts_script(model):
-    """An Engine.run: /usr/bin/python3 yade-scripts/liggghts_chain.py with LIGGGHTS's
-    cohesion model `model` (washino or easo) per spec."""
+    """An Engine.run: /usr/bin/python3 liggghts/liggghts_chain.py with the LIGGGHTS
+    contact models `model` (washino, easo or bagheri) per spec."""
     return command_engine(lambda spec: [sys.executable,
-                                        str(layout.ROOT / "yade-scripts" / "liggghts_chain.py"),
+                                        str(layout.ROOT / "liggghts" / "liggghts_chain.py"),
                                         "--liggghts-model", model,
                                         *options.to_argv(spec.params, spec.output)])
 
@@ -79,6 +80,14 @@ def _liggghts(params):
     it), Lian's rupture distance, bridges that re-form (its parse())."""
     return dataclasses.replace(params, capillary="rabinovich", rupture="lian",
                                reform_bridges=True)
+
+
+def _liggghts_bagheri(params):
+    """What liggghts_chain.py --liggghts-model bagheri runs: the parameters as given, or
+    ParameterError for an option its models cannot honour (bagheri.check: its parse())."""
+    import bagheri
+    bagheri.check(params, parameters.OutputOptions(), 1)
+    return params
 
 
 def _native(params):
@@ -97,6 +106,7 @@ ENGINES = {e.name: e for e in (
     Engine("yade-mindlin", yade_script("chain.py", "--contact", "yade-mindlin")),
     Engine("liggghts", liggghts_script("washino"), adapt=_liggghts),
     Engine("liggghts-easo", liggghts_script("easo"), adapt=_liggghts),
+    Engine("liggghts-bagheri", liggghts_script("bagheri"), adapt=_liggghts_bagheri),
 )}
 
 

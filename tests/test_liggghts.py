@@ -1,4 +1,4 @@
-"""The chain on LIGGGHTS (yade-scripts/liggghts_chain.py, docs/liggghts.md).
+"""The chain on LIGGGHTS's own models (liggghts/liggghts_chain.py, docs/liggghts.md).
 
 Two spheres in LIGGGHTS 3.8.0: washino/capillary/viscous is the project's
 Rabinovich force with r_eff = R/2, breaks at Lian's distance and re-forms
@@ -25,9 +25,14 @@ from consistency import assert_consistent_summary
 pytestmark = pytest.mark.skipif(not os.access("/usr/bin/liggghts", os.X_OK),
                                 reason="Debian's liggghts is not installed (/usr/bin/liggghts)")
 
+import deck  # noqa: E402
+import dumps  # noqa: E402
+import laws  # noqa: E402
 import liggghts_chain as lc  # noqa: E402
+import probe  # noqa: E402
+from process import Liggghts  # noqa: E402
 
-SCRIPT = ROOT / "yade-scripts" / "liggghts_chain.py"
+SCRIPT = ROOT / "liggghts" / "liggghts_chain.py"
 
 
 def liggghts_chain(*args, timeout=300):
@@ -35,8 +40,8 @@ def liggghts_chain(*args, timeout=300):
 
 
 def setup_of(model, *args):
-    params, output, m = lc.parse(["--liggghts-model", model, *map(str, args)])
-    return params, lc.prepare(params, parameters.derive(params), output, m)
+    params, output, m, ranks = lc.parse(["--liggghts-model", model, *map(str, args)])
+    return params, lc.prepare(params, parameters.derive(params), output, m, ranks)
 
 
 # --- two spheres ----------------------------------------------------------------------------
@@ -46,7 +51,7 @@ def test_washino_is_rabinovich_with_half_the_radius_and_breaks_at_lian():
     theta = math.radians(p.theta_deg)
     S_r = float(capillary.rupture_distance(p.volume, p.radius, theta, "lian"))
     gaps = [2e-9, 5e-8, 2e-7, 4e-7, S_r * (1 - 1e-7), S_r * (1 + 1e-7), 0.9 * S_r]
-    F = lc.probe(p, s, gaps)
+    F = probe.probe(p, s, gaps, lc.LIGGGHTS)
     expected = capillary.rabinovich_force(np.array(gaps), p.volume, p.radius / 2, theta, p.gamma)
     np.testing.assert_allclose(F[:5], expected[:5], rtol=1e-9)
     assert F[5] == 0.0                                     # broken beyond Lian's distance
@@ -64,7 +69,7 @@ def test_liggghts_3_8_uses_half_the_product_of_the_angles():
     assert math.degrees(eff) == pytest.approx(6.6, abs=0.01)
     naive = dataclasses.replace(s, theta_entered_deg=27.5, theta_eff=eff)
     S_r = float(capillary.rupture_distance(p.volume, p.radius, eff, "lian"))
-    F = lc.probe(p, naive, [2e-7, S_r * (1 - 1e-7), S_r * (1 + 1e-7)])
+    F = probe.probe(p, naive, [2e-7, S_r * (1 - 1e-7), S_r * (1 + 1e-7)], lc.LIGGGHTS)
     assert F[0] == pytest.approx(
         capillary.rabinovich_force(2e-7, p.volume, p.radius / 2, eff, p.gamma), rel=1e-9)
     assert F[1] > 0.0 and F[2] == 0.0
@@ -74,12 +79,12 @@ def test_easo_is_soulie_and_stays_broken_until_contact():
     p, s = setup_of("easo")
     theta = math.radians(p.theta_deg)
     assert s.bridge_volume == pytest.approx(p.volume, rel=1e-6)  # content stored as %e
-    S_r = s.S_r / lc.CM
+    S_r = s.S_r / laws.CM
     assert S_r == pytest.approx(capillary.rupture_distance(p.volume, p.radius, theta, "lian"),
                                 rel=1e-6)
     gaps = [2e-9, 2e-7, 4e-7, S_r * (1 - 1e-7), S_r * (1 + 1e-7), 0.5 * S_r]
-    F = lc.probe(p, s, gaps)
-    law = lc.soulie_force(np.array(gaps), p.volume, p.radius, theta, p.gamma)
+    F = probe.probe(p, s, gaps, lc.LIGGGHTS)
+    law = laws.soulie_force(np.array(gaps), p.volume, p.radius, theta, p.gamma)
     np.testing.assert_allclose(F[:4], law[:4], rtol=1e-6)
     assert F[4] == 0.0 and F[5] == 0.0  # an easo bridge forms again only at contact
 
@@ -99,13 +104,13 @@ def test_chain_run_directory_is_complete_and_consistent(chain):
     model, out, _ = chain
     s = rundir.check_complete(out)
     assert s["engine"] == lc.ENGINE_OF[model]
-    assert s["capillary"] == lc.CAPILLARY_OF[model] and s["rupture"] == "lian"
+    assert s["capillary"] == laws.CAPILLARY_OF[model] and s["rupture"] == "lian"
     assert s["reform_bridges"] is True
     assert_consistent_summary(s)
     assert s["ended_by"] == "collapsed"
     lg = s["liggghts"]
     assert lg["model"] == model and lg["version"].endswith("3.8.0")
-    assert lc.COHESION[model] in lg["deck"] and "units cgs" in lg["deck"]
+    assert laws.COHESION[model] in lg["deck"] and "units cgs" in lg["deck"]
     # exact equilibrium at t = 0: only sphere 2 (next to the cut) feels a force
     t0 = lg["t0_check"]
     assert t0["max_abs_interior_net_force_N"] == 0.0 and t0["n_bridges"] == s["n"] - 2
@@ -168,8 +173,9 @@ def test_bad_input_exits_2_with_one_line(tmp_path, args, option):
 
 
 def _with_binary(binary, tmp_path, *patch):
-    code = "\n".join(["import sys", "sys.path.insert(0, 'yade-scripts')",
-                      "import liggghts_chain as lc", f"lc.LIGGGHTS = {str(binary)!r}", *patch,
+    code = "\n".join(["import sys", "sys.path.insert(0, 'liggghts')",
+                      "import liggghts_chain as lc", "import process",
+                      f"lc.LIGGGHTS = {str(binary)!r}", *patch,
                       f"sys.exit(lc.main(['--n', '5', '--out', {str(tmp_path / 'run')!r}]))"])
     return run_cmd([PY, "-c", code], timeout=120)
 
@@ -201,17 +207,19 @@ def test_failing_liggghts_exits_3_and_writes_nothing(tmp_path, script, patch, wh
 @pytest.mark.parametrize("model", ["washino", "easo"])
 def test_uncut_chain_stays_bit_for_bit_at_rest(tmp_path, model):
     p, s = setup_of(model, "--n", 12)
-    lg = lc.Liggghts(tmp_path)
+    lg = Liggghts(tmp_path, lc.LIGGGHTS)
     try:
-        lg.send(lc.chain_deck(s, p, cut=False), 60, "setup")
-        lg.send(lc.chunk_commands(0, 3000, forces=True), 120, "run")
-        steps, x, vx, fx = lc.read_atoms(tmp_path / "a_0.txt", p.n)
-        pairs = lc.read_pairs(tmp_path / "p_0.txt")
+        lg.send(deck.chain_deck(s, p, cut=False), 60, "setup")
+        lg.send(deck.chunk_commands(0, 3000, forces=True), 120, "run")
+        steps, x, vx, fx, lost = dumps.read_atoms(tmp_path / "a_0.txt", p.n)
+        _, counts, table = dumps.read_pairs(tmp_path / "p_0.txt")
     finally:
         lg.close()
     assert steps[-1] == 3000
     assert np.all(x == np.array(s.x)) and np.all(vx == 0.0) and np.all(fx[:, 1:-1] == 0.0)
-    exists, F, _ = lc.bridge_table(*pairs[1:], p.n)
+    assert lost is None
+    exists, F, _ = dumps.bridge_table(counts, table[:, 0].astype(int), table[:, 1].astype(int),
+                                      table[:, 2], p.n)
     assert exists.all() and np.all(F == F[0, 0]) and F[0, 0] > 0  # every bridge, one force
 
 
@@ -220,7 +228,7 @@ def test_chunks_do_not_change_the_run(tmp_path):
     outs = []
     for lines in (10 ** 7, 1600):  # one chunk; 200 steps a chunk
         out = tmp_path / f"run{lines}"
-        code = "\n".join(["import sys", "sys.path.insert(0, 'yade-scripts')",
+        code = "\n".join(["import sys", "sys.path.insert(0, 'liggghts')",
                           "import liggghts_chain as lc", f"lc.LINES_PER_CHUNK = {lines}",
                           f"sys.exit(lc.main(['--n', '8', '--end', 'settled', '--out', "
                           f"{str(out)!r}]))"])

@@ -1,0 +1,174 @@
+"""LIGGGHTS as a process: one run fed commands through its standard input.
+
+`Liggghts(work, binary, ranks)` starts `binary` (through `mpirun -np ranks`
+for ranks > 1) in the directory `work`, in a process group of its own, so
+that closing it (or a signal to this Python process) ends every rank and
+mpirun with it: nothing is left running. Every batch of commands (`submit`)
+ends with `print ... file mark_<k>.txt`; `wait(k)` returns once that file
+is written, so the next batch can run while the last one's dumps are read.
+"""
+import os
+import re
+import shutil
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+SETUP_TIMEOUT = 120.0         # s of wall time for LIGGGHTS to start and answer
+CHUNK_TIMEOUT = 600.0         # s of wall time for one chunk
+EXIT_TIMEOUT = 30.0
+MPIRUN = "mpirun"
+# LIGGGHTS's fatal error when atoms leave the box (boundary f): the integration blew up
+LOST = re.compile(r"Lost atoms", re.I)
+
+
+class LiggghtsError(RuntimeError):
+    """LIGGGHTS failed, timed out or did something the conversion cannot follow."""
+
+
+class LostAtoms(LiggghtsError):
+    """LIGGGHTS lost atoms (they left the box): a numerical blow-up, not a LIGGGHTS failure."""
+
+
+def mpi_command(binary, ranks, environ=os.environ):
+    """The argv that starts `binary` on `ranks` MPI ranks (just the binary for 1).
+
+    As root, OpenMPI's mpirun refuses to start without --allow-run-as-root;
+    --oversubscribe lets a 2-rank run start on a machine with fewer free slots.
+    """
+    if ranks <= 1:
+        return [str(binary)]
+    mpirun = shutil.which(MPIRUN, path=environ.get("PATH"))
+    if mpirun is None:
+        raise LiggghtsError(f"{MPIRUN} not found (valid: apt-get install openmpi-bin)")
+    argv = [mpirun, "-np", str(ranks), "--oversubscribe"]
+    if os.geteuid() == 0:
+        argv.append("--allow-run-as-root")
+    return argv + [str(binary)]
+
+
+def mpi_environment(environ=os.environ):
+    """The environment of an MPI run: OpenMPI quiet about the machine's network, shared
+    memory without the single-copy mechanism that containers often lack."""
+    env = dict(environ)
+    env.setdefault("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
+    env.setdefault("OMPI_MCA_rmaps_base_oversubscribe", "1")
+    env.setdefault("OMPI_MCA_btl", "self,vader")
+    return env
+
+
+class Liggghts:
+    """One LIGGGHTS run in `work`, fed through its standard input (module docstring)."""
+
+    def __init__(self, work, binary, ranks=1):
+        self.work = Path(work)
+        self.work.mkdir(parents=True, exist_ok=True)
+        self.log = self.work / "log.liggghts"
+        self.err = open(self.work / "stderr.txt", "w")
+        self.marks = 0
+        self.started = time.perf_counter()
+        argv = mpi_command(binary, ranks) + ["-echo", "none", "-screen", "none",
+                                             "-log", str(self.log), "-nocite"]
+        try:
+            self.proc = subprocess.Popen(
+                argv, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self.err,
+                cwd=self.work, text=True, env=mpi_environment() if ranks > 1 else None,
+                start_new_session=True)
+        except OSError as exc:
+            self.err.close()
+            raise LiggghtsError(f"cannot start {argv[0]}: {exc.strerror or exc}") from None
+
+    def failure(self):
+        """The last ERROR line of LIGGGHTS's log (or of its stderr), else a description."""
+        for path in (self.work / "log.run", self.log, self.work / "stderr.txt"):
+            try:
+                lines = path.read_text(errors="replace").splitlines()
+            except OSError:
+                continue
+            errs = [ln.strip() for ln in lines if "ERROR" in ln]
+            if errs:
+                return errs[-1]
+        code = self.proc.poll()
+        return f"LIGGGHTS exited with status {code}" if code is not None else "no answer"
+
+    def _error(self, what):
+        why = self.failure()
+        cls = LostAtoms if LOST.search(why) else LiggghtsError
+        return cls(f"{what}: {why}")
+
+    def submit(self, text, what):
+        """Send `text` and a marker; returns the marker's number for wait()."""
+        k = self.marks
+        self.marks += 1
+        try:
+            self.proc.stdin.write(text + f'print "mark {k}" file mark_{k}.txt\n')
+            self.proc.stdin.flush()
+        except (BrokenPipeError, OSError):
+            raise self._error(what) from None
+        return k
+
+    def wait(self, k, timeout, what):
+        """Wait until LIGGGHTS has done batch k (LiggghtsError if it fails or times out)."""
+        mark = self.work / f"mark_{k}.txt"
+        deadline = time.monotonic() + timeout
+        pause = 0.0005
+        while True:
+            try:
+                if mark.read_text().strip():
+                    mark.unlink()
+                    return
+            except OSError:
+                pass
+            if self.proc.poll() is not None:
+                raise self._error(what)
+            if time.monotonic() > deadline:
+                raise LiggghtsError(f"{what}: no answer from LIGGGHTS within {timeout:g} s")
+            time.sleep(pause)
+            pause = min(2 * pause, 0.005)
+
+    def send(self, text, timeout, what):
+        """submit() and wait()."""
+        self.wait(self.submit(text, what), timeout, what)
+
+    def version(self):
+        """LIGGGHTS's version string from the head of its log (None if unreadable)."""
+        try:
+            head = self.log.read_text(errors="replace").splitlines()[0]
+        except (OSError, IndexError):
+            return None
+        m = re.search(r"Version\s+([^,)]+)", head)
+        return m.group(1).strip() if m else head.strip()
+
+    def banner(self):
+        """The first line of LIGGGHTS's log (the full version banner), or None."""
+        try:
+            return self.log.read_text(errors="replace").splitlines()[0].strip()
+        except (OSError, IndexError):
+            return None
+
+    def _kill(self):
+        try:
+            os.killpg(self.proc.pid, signal.SIGKILL)  # mpirun and every rank with it
+        except (ProcessLookupError, PermissionError):
+            pass
+
+    def close(self, finish=False):
+        """End LIGGGHTS: with `finish`, EOF on its input and wait; else (or if it lingers)
+        kill its process group. Never raises; nothing of it is left running."""
+        try:
+            if self.proc.poll() is None:
+                try:
+                    self.proc.stdin.close()
+                except OSError:
+                    pass
+                if not finish:
+                    self._kill()
+                try:
+                    self.proc.wait(timeout=EXIT_TIMEOUT)
+                except subprocess.TimeoutExpired:
+                    self._kill()
+                    self.proc.wait()
+            self._kill()  # an MPI rank that outlived mpirun
+        finally:
+            self.err.close()
