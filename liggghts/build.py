@@ -515,6 +515,7 @@ hard_particles yes
 region box block -4e-6 8e-6 -3e-6 3e-6 -3e-6 3e-6 units box
 create_box 1 box
 neighbor 2e-7 bin
+neigh_modify delay 0
 fix m1 all property/global youngsModulus peratomtype 3.2e9
 fix m2 all property/global poissonsRatio peratomtype 0.3
 fix m3 all property/global dissipativeConstant peratomtypepair 1 2.53e-9
@@ -522,7 +523,7 @@ fix m4 all property/global surfaceTension scalar 0.0728
 fix m5 all property/global contactAngle peratomtype 27.5
 fix m6 all property/global liquidBridgeVolume scalar 1e-19
 fix m7 all property/global coefficientFriction peratomtypepair 1 0.0
-pair_style gran model hertz/brilliantov tangential no_history cohesion bagheri
+pair_style gran model hertz/brilliantov tangential no_history cohesion bagheri preformGap 1e-6
 pair_coeff * *
 timestep 1e-10
 create_atoms 1 single 0 0 0 units box

@@ -206,3 +206,22 @@ def bagheri_chunk_commands(index, steps):
         "undump da",
         "undump dp",
     ]) + "\n"
+
+
+def bagheri_start_commands():
+    """Evaluate the forces at t = 0 (`run 0`, which also pre-forms the bridges) and dump
+    them to f0.txt (id x vx fx): the half kick of start_velocities."""
+    return "\n".join([
+        "dump d0 all custom 1 f0.txt id x vx fx",
+        'dump_modify d0 format "%d %.17g %.17g %.17g" sort id',
+        "run 0",
+        "undump d0",
+    ]) + "\n"
+
+
+def start_velocities(fx, mass, dt):
+    """`set atom` lines that start velocity Verlet where YADE's leapfrog starts: YADE takes
+    the initial velocities (0) as v(-dt/2), LIGGGHTS as v(0); v(0) = v(-dt/2) + (dt/2) f(0)/m
+    makes LIGGGHTS's first half-step velocity YADE's, dt f(0)/m (to rounding)."""
+    return "".join(f"set atom {i + 1} vx {0.5 * dt * (f / mass)!r}\n"
+                   for i, f in enumerate(fx) if f != 0.0)

@@ -194,6 +194,12 @@ def run_chain(params, setup, writer, snapshot_every, work, binary):
         # a new log: LIGGGHTS closes the first, whose head has the version
         lg.send("include in.chain\nlog log.run\n", SETUP_TIMEOUT, "setup")
         version, banner = lg.version(), lg.banner()
+        if ours:  # start where YADE's leapfrog starts (deck.start_velocities)
+            lg.send(deck.bagheri_start_commands(), SETUP_TIMEOUT, "forces at t = 0")
+            fx = dumps.read_atoms(work / "f0.txt", params.n)[3][0]
+            kick = deck.start_velocities(fx, setup.derived.mass, setup.dt)
+            if kick:
+                lg.send(kick, SETUP_TIMEOUT, "velocities at t = 0")
 
         def submit():
             first = spans[-1][0] + spans[-1][1] if spans else 0

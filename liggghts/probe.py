@@ -104,14 +104,15 @@ def bagheri_probe(params, setup, gaps, binary=None, work=None, cut=False):
 def collide(params, setup, v, dt, steps, binary=None, work=None, dry=True):
     """Two free spheres meet head-on at relative speed v (m/s) on the project's normal
     model (cohesion off if dry, else cohesion bagheri with the pair cut); after `steps`
-    steps of dt (s) returns (restitution -v_rel,after / v, the steps of contact)."""
+    steps of dt (s) returns the restitution -v_rel,after / v (RuntimeError if the spheres
+    still touch then)."""
     R = params.radius
     gap = 2e-3 * R                                    # they meet after a few steps
     lines = bagheri_header(setup, params, 2, -BOX_RADII * R - 0.5 * v * dt * steps,
                            4 * R + BOX_RADII * R + 0.5 * v * dt * steps,
                            cut=() if dry else ((1, 2),))
     if dry:  # the normal model alone (a whitelisted combination)
-        lines = [ln for ln in lines if "cohesion bagheri" not in ln or not ln.startswith("pair_style")]
+        lines = [ln for ln in lines if not ln.startswith("pair_style")]
         lines.insert(lines.index("pair_coeff * *"),
                      "pair_style gran model hertz/brilliantov tangential no_history")
     lines = [ln for ln in lines if not ln.startswith("timestep")] + [f"timestep {dt!r}"]
@@ -121,20 +122,15 @@ def collide(params, setup, v, dt, steps, binary=None, work=None, dry=True):
               f"set atom 1 vx {0.5 * v!r}", f"set atom 2 vx {-0.5 * v!r}",
               "fix integr all nve/sphere",
               "thermo_style custom step atoms", "thermo 1000000000",
-              "dump da all custom 1 traj.txt id x vx",
+              f"dump da all custom {int(steps)} ends.txt id x vx",   # steps 0 and `steps`
               'dump_modify da format "%d %.17g %.17g" sort id',
               f"run {int(steps)}"]
     work, cleanup = _run(lines, binary or setup.binary, work, timeout=600)
     try:
-        text = (work / "traj.txt").read_text().splitlines()
+        text = (work / "ends.txt").read_text().splitlines()
     finally:
         cleanup()
-    block = 11
-    rows = [text[i + 9:i + 11] for i in range(0, len(text), block)]
-    x = np.array([[float(r.split()[1]) for r in pair] for pair in rows])
-    vx = np.array([[float(r.split()[2]) for r in pair] for pair in rows])
-    touching = (x[:, 1] - x[:, 0]) < 2 * R
-    if touching[-1] or not touching.any():
+    (x1, v1), (x2, v2) = [tuple(map(float, ln.split()[1:])) for ln in text[-2:]]
+    if not (x2 - x1 > 2 * R and v2 - v1 > 0):
         raise RuntimeError("the collision did not end within the steps given")
-    v_after = vx[-1, 1] - vx[-1, 0]
-    return v_after / v, int(touching.sum())
+    return (v2 - v1) / v

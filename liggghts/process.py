@@ -3,7 +3,7 @@
 `Liggghts(work, binary, ranks)` starts `binary` (through `mpirun -np ranks`
 for ranks > 1) in the directory `work`, in a process group of its own, so
 that closing it (or a signal to this Python process) ends every rank and
-mpirun with it: nothing is left running. Every batch of commands (`submit`)
+mpirun and its ranks with it (they share its session): nothing is left running. Every batch of commands (`submit`)
 ends with `print ... file mark_<k>.txt`; `wait(k)` returns once that file
 is written, so the next batch can run while the last one's dumps are read.
 """
@@ -12,12 +12,14 @@ import re
 import shutil
 import signal
 import subprocess
+import tempfile
 import time
 from pathlib import Path
 
 SETUP_TIMEOUT = 120.0         # s of wall time for LIGGGHTS to start and answer
 CHUNK_TIMEOUT = 600.0         # s of wall time for one chunk
 EXIT_TIMEOUT = 30.0
+MPI_STOP_TIMEOUT = 5.0      # s for mpirun to end its ranks after SIGTERM
 MPIRUN = "mpirun"
 # LIGGGHTS's fatal error when atoms leave the box (boundary f): the integration blew up
 LOST = re.compile(r"Lost atoms", re.I)
@@ -48,14 +50,39 @@ def mpi_command(binary, ranks, environ=os.environ):
     return argv + [str(binary)]
 
 
-def mpi_environment(environ=os.environ):
-    """The environment of an MPI run: OpenMPI quiet about the machine's network, shared
-    memory without the single-copy mechanism that containers often lack."""
+def mpi_environment(scratch, ranks, environ=os.environ):
+    """The environment of a LIGGGHTS process: OpenMPI's session directory and shared-memory
+    files in `scratch` (removed with it: a killed run leaves nothing in /tmp or /dev/shm;
+    even a one-rank run leaves a session directory behind otherwise); for ranks > 1 shared
+    memory on one machine, without the single-copy mechanism containers often lack."""
     env = dict(environ)
-    env.setdefault("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
-    env.setdefault("OMPI_MCA_rmaps_base_oversubscribe", "1")
-    env.setdefault("OMPI_MCA_btl", "self,vader")
+    env.update(TMPDIR=str(scratch), OMPI_MCA_orte_tmpdir_base=str(scratch))
+    if ranks > 1:
+        env.update(OMPI_MCA_btl_vader_backing_directory=str(scratch))
+        env.setdefault("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
+        env.setdefault("OMPI_MCA_rmaps_base_oversubscribe", "1")
+        env.setdefault("OMPI_MCA_btl", "self,vader")
     return env
+
+
+def session_members(sid):
+    """PIDs of the processes whose session id is `sid` (from /proc; [] where unreadable)."""
+    found = []
+    try:
+        entries = os.listdir("/proc")
+    except OSError:
+        return found
+    for name in entries:
+        if not name.isdigit():
+            continue
+        try:
+            with open(f"/proc/{name}/stat", "rb") as f:
+                fields = f.read().rsplit(b")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if len(fields) > 3 and int(fields[3]) == sid:  # state ppid pgrp session
+            found.append(int(name))
+    return found
 
 
 class Liggghts:
@@ -68,15 +95,21 @@ class Liggghts:
         self.err = open(self.work / "stderr.txt", "w")
         self.marks = 0
         self.started = time.perf_counter()
-        argv = mpi_command(binary, ranks) + ["-echo", "none", "-screen", "none",
-                                             "-log", str(self.log), "-nocite"]
+        self.ranks = ranks
+        # short (UNIX socket paths), private, removed by close()
+        self.scratch = tempfile.mkdtemp(prefix="cascade-mpi-")
         try:
+            argv = mpi_command(binary, ranks) + ["-echo", "none", "-screen", "none",
+                                                 "-log", str(self.log), "-nocite"]
             self.proc = subprocess.Popen(
                 argv, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self.err,
-                cwd=self.work, text=True, env=mpi_environment() if ranks > 1 else None,
+                cwd=self.work, text=True, env=mpi_environment(self.scratch, ranks),
                 start_new_session=True)
-        except OSError as exc:
+        except (OSError, LiggghtsError) as exc:
             self.err.close()
+            shutil.rmtree(self.scratch, ignore_errors=True)
+            if isinstance(exc, LiggghtsError):
+                raise
             raise LiggghtsError(f"cannot start {argv[0]}: {exc.strerror or exc}") from None
 
     def failure(self):
@@ -148,14 +181,28 @@ class Liggghts:
             return None
 
     def _kill(self):
-        try:
-            os.killpg(self.proc.pid, signal.SIGKILL)  # mpirun and every rank with it
-        except (ProcessLookupError, PermissionError):
-            pass
+        """SIGKILL every process of LIGGGHTS's session: the binary, or mpirun and its ranks
+        (OpenMPI puts each rank in a process group of its own, in mpirun's session)."""
+        for pid in session_members(self.proc.pid):
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+
+    def _stop(self):
+        """Stop a run that is not finished: mpirun is asked first (SIGTERM: it ends its ranks
+        and removes its files), then everything left in the session is killed."""
+        if self.ranks > 1:
+            try:
+                self.proc.terminate()
+                self.proc.wait(timeout=MPI_STOP_TIMEOUT)
+            except (subprocess.TimeoutExpired, OSError):
+                pass
+        self._kill()
 
     def close(self, finish=False):
         """End LIGGGHTS: with `finish`, EOF on its input and wait; else (or if it lingers)
-        kill its process group. Never raises; nothing of it is left running."""
+        stop it. Never raises; nothing of it is left running, its scratch is removed."""
         try:
             if self.proc.poll() is None:
                 try:
@@ -163,12 +210,13 @@ class Liggghts:
                 except OSError:
                     pass
                 if not finish:
-                    self._kill()
+                    self._stop()
                 try:
                     self.proc.wait(timeout=EXIT_TIMEOUT)
                 except subprocess.TimeoutExpired:
-                    self._kill()
+                    self._stop()
                     self.proc.wait()
             self._kill()  # an MPI rank that outlived mpirun
         finally:
             self.err.close()
+            shutil.rmtree(self.scratch, ignore_errors=True)

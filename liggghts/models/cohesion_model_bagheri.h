@@ -130,7 +130,7 @@ namespace ContactModels {
       gamma(0.0), volume(0.0), angle(NULL),
       preform_gap(0.0), form_at_contact(true), reform(false), lian(false),
       willett_analytic(false), rabinovich(false), extrapolate(false), law(LAW_BAGHERI),
-      epoch(-1), cached_R(-1.0), cached_theta(-1.0)
+      preforming(true), cached_R(-1.0), cached_theta(-1.0)
     {
       state_offset = hsetup->add_history_value("bridgeState", "0");
       force_offset = hsetup->add_history_value("bridgeForce", "0");
@@ -196,11 +196,15 @@ namespace ContactModels {
         error->warning(FLERR, "cohesion bagheri: no atoms yet; set neigh_modify "
                        "contact_distance_factor >= 1 + max(S_r, preformGap) / (2 r_min)");
       }
-      if (epoch < 0) epoch = update->ntimestep;  // the first force evaluation pre-forms
     }
 
     inline void beginPass(SurfacesIntersectData &, ForceData &, ForceData &) {}
-    inline void endPass(SurfacesIntersectData &, ForceData &, ForceData &) {}
+    // the first force evaluation that counts (not compute pair/gran/local's extra pass) ends
+    // the pre-forming: pairs met later form a bridge only at contact
+    inline void endPass(SurfacesIntersectData & sidata, ForceData &, ForceData &)
+    {
+      if (sidata.computeflag) preforming = false;
+    }
     inline void endSurfacesIntersect(SurfacesIntersectData &, ForceData &, ForceData &) {}
 
     // touching (S <= 0): the frozen contact value of an intact bridge
@@ -243,7 +247,7 @@ namespace ContactModels {
     // (S < preformGap)
     inline int decide(int state, double S, int i, int j) const
     {
-      if (state != NONE || update->ntimestep != epoch) return state;
+      if (state != NONE || !preforming) return state;
       if (is_cut(i, j)) return CUT;
       return S < preform_gap ? INTACT : NONE;
     }
@@ -261,7 +265,7 @@ namespace ContactModels {
     double preform_gap;
     bool form_at_contact, reform, lian, willett_analytic, rabinovich, extrapolate;
     int law;
-    bigint epoch;
+    bool preforming;      // until the end of the first force evaluation
     std::vector<std::pair<int, int> > cut_pairs;   // (smaller id, larger id), sorted
     double cached_R, cached_theta;
     Coefficients cached;
