@@ -31,7 +31,7 @@ SWEEP_ARGS = $(if $(SWEEP),"$(SWEEP)") --engine $(ENGINE) --alphas "$(ALPHAS)" -
              $(foreach g,$(GRID),--grid $(g)) --executor $(EXECUTOR) \
              $(if $(DASK_SCHEDULER),--scheduler $(DASK_SCHEDULER)) $(if $(JOBS),--jobs $(JOBS)) $(ARGS)
 
-.PHONY: help deps liggghts-bagheri test run chain sweep aggregate batch-table paper figures crosscheck report \
+.PHONY: help deps liggghts-bagheri liggghts-agreement test run chain sweep aggregate batch-table paper figures crosscheck report \
         report-check bench clean gui-check theory bridges-example bridges-bench
 
 help:  ## this list
@@ -49,6 +49,9 @@ deps:  ## install YADE, the python3-... and build packages (apt-get update first
 
 liggghts-bagheri:  ## LIGGGHTS 3.8.0 with the project's models, cached outside the checkout (first build ~15 min, then seconds)
 	$(PY) liggghts/build.py
+
+liggghts-agreement: deps  ## the chain on LIGGGHTS + the project's models vs the plugin: figure-1b alphas, both end rules, 1 and 2 MPI ranks (~5 min): results/liggghts_agreement.csv
+	$(PY) liggghts/agreement.py
 
 test: deps  ## run the test suite (pytest on /usr/bin/python3; no tests = failure)
 	$(PY) -m pytest -q -p no:cacheprovider tests
