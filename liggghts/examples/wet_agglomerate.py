@@ -112,11 +112,13 @@ def run(out, ranks, steps):
         shutil.copyfile(DECK, work / DECK.name)
         t0 = time.perf_counter()
         lg = Liggghts(work, exe, ranks)
+        done = False
         try:
             lg.send(f"variable steps index {steps}\ninclude {DECK.name}\n", RUN_TIMEOUT, "run")
             banner = lg.banner()
+            done = True
         finally:
-            lg.close(finish=True)
+            lg.close(finish=done)  # killed (with its MPI ranks) unless it has finished
         log = (work / "log.liggghts").read_text(errors="replace")
         m = re.search(r"Created (\d+) atoms", log)
         if not m or "not located in any whitelist" in log:
