@@ -212,20 +212,26 @@ def test_liggghts_table(built):
     t = tables[0]
     assert t.header[:2] == ["α", "model"] and len(t.header) == 10
     alphas = liggghts.TINY["alphas"]
-    assert len(t.rows) == 3 * len(alphas)
-    assert [r[1] for r in t.rows[:3]] == [label for *_, label in liggghts.MODELS]
+    assert len(t.rows) == len(liggghts.MODELS) * len(alphas)
+    assert [r[1] for r in t.rows[:4]] == [label for *_, label in liggghts.MODELS]
+    assert "LIGGGHTS + this project's models" in [r[1] for r in t.rows]
     df = pd.read_csv(ctx.out / "data" / "liggghts.csv")
     for col in ("model", "alpha_requested", "n_ruptures", "n_bridges_broken", "n_reformed",
                 "n_reform_events", "fragments_during_cascade", "t_last_rupture_us",
                 "fragment_lengths", "front_velocity_1e-16", "same_cascade_as_paper",
                 "events_agree_with_summary"):
         assert col in df, col
-    assert sorted(set(df["model"])) == ["easo", "paper", "washino"]
+    assert sorted(set(df["model"])) == ["bagheri", "easo", "paper", "washino"]
     assert list(df["alpha_requested"]) == sorted(df["alpha_requested"])
     lig = df[df["model"] != "paper"]
     assert (lig["ended_by"] == "settled").all()
     assert (lig["n_reformed"] == lig["n_reform_events"]).all()
     assert (lig["events_agree_with_summary"] == 1).all()
+    ours = df[df["model"] == "bagheri"]
+    assert len(ours) == len(alphas) and (ours["n_reformed"] == 0).all()
+    assert (ours["same_cascade_as_paper"] == 1).all()
+    # the fragments last: those at the end are those of the cascade
+    assert (ours["fragment_lengths"] == ours["fragments_during_cascade"]).all()
     assert len(blocks(sec, document.Figure)) == 1
     assert Path(blocks(sec, document.Figure)[0].path).stat().st_size > 5000
 

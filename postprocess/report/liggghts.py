@@ -1,9 +1,11 @@
 """Section 3c of the report: the chain on LIGGGHTS 3.8.0, next to the paper's model.
 
-Real LIGGGHTS runs (yade-scripts/liggghts_chain.py, docs/liggghts.md): the
-engines "liggghts" (cohesion washino/capillary/viscous) and "liggghts-easo"
-(easo/capillary/viscous), `--end settled`, as the sweeps report-liggghts and
-report-liggghts-easo; the paper's model on the fast engine as
+Real LIGGGHTS runs (liggghts/liggghts_chain.py, docs/liggghts.md): the
+engines "liggghts" (cohesion washino/capillary/viscous), "liggghts-easo"
+(easo/capillary/viscous) and "liggghts-bagheri" (this project's models,
+cohesion bagheri and hertz/brilliantov), `--end settled`, as the sweeps
+report-liggghts, report-liggghts-easo and report-liggghts-bagheri; the paper's
+model on the fast engine as
 report-liggghts-paper. Per alpha: ruptures and re-formations, the fragments
 during the cascade (at the last rupture, reconstructed from events.csv with
 run_history.bridge_states / intact_at), at the paper's stop and at the end,
@@ -38,8 +40,11 @@ MODELS = (("washino", "liggghts", "report-liggghts", {"end": "settled"},
            "LIGGGHTS washino/capillary/viscous"),
           ("easo", "liggghts-easo", "report-liggghts-easo", {"end": "settled"},
            "LIGGGHTS easo/capillary/viscous"),
+          ("bagheri", "liggghts-bagheri", "report-liggghts-bagheri", {"end": "settled"},
+           "LIGGGHTS + this project's models"),
           ("paper", "fast", "report-liggghts-paper", {}, "paper's model (fast engine)"))
 LABEL = {m: label for m, _, _, _, label in MODELS}
+STOCK = ("washino", "easo")    # LIGGGHTS's own models
 # numbers in the text that are not data: the version, references, formulas and the
 # constants quoted from LIGGGHTS's documentation and source
 LITERALS = ("LIGGGHTS 3.8.0", "3.8.0", "Bagheri 2024", "Rabinovich et al. 2005",
@@ -110,7 +115,14 @@ def run_row(model, engine, run_dir):
            "front_velocity_0.01": s["front_velocity_by_eps"].get("0.01", math.nan),
            "front_velocity_linear": s.get("front_velocity_linear", math.nan),
            "front_eps": " ".join(f"{e:g}" for e in p["front_eps"])}
-    if lg:
+    if lg and model == "bagheri":
+        t0 = lg.get("t0_check", {})
+        row.update({"t0_max_interior_net_force_N": t0.get("max_abs_interior_net_force_N",
+                                                          math.nan),
+                    "events_agree_with_summary": int(n_rup == lg.get("n_ruptures_total")
+                                                     and n_ref == s["n_reformed"]),
+                    "build_hash": lg.get("build_hash")})
+    elif lg:
         t0 = lg.get("t0_check", {})
         vi = lg["surface_liquid_content"] * 4 / 3 * math.pi * p["radius"] ** 3
         agree = (n_rup == lg.get("n_ruptures_total") and n_ref == s["n_reformed"]
@@ -162,15 +174,20 @@ def table_rows(runs):
 def quantities(file, ref_alpha):
     """The numbers of the text, with their sources on data/liggghts.csv; F0 and v* at
     alpha = ref_alpha."""
-    lig = "model != 'paper'"
+    lig = "model in ('washino', 'easo')"   # LIGGGHTS's own models
     at = f"alpha_requested == {ref_alpha!r}"
     out = []
-    for m in ("washino", "easo", "paper"):
+    for m in ("washino", "easo", "bagheri", "paper"):
         sel = f"model == '{m}'"
         out += [Q(f"LG.{m}.runs", f"{m}: chains", "", ".0f", file=file, column="run",
                   agg="count", query=sel),
                 Q(f"LG.{m}.broke", f"{m}: chains with ruptures", "", ".0f", file=file,
                   column="run", agg="count", query=f"{sel} and n_ruptures > 0"),
+                Q(f"LG.{m}.whole", f"{m}: chains with ruptures that end in at most two "
+                  "fragments", "", ".0f", file=file, column="run", agg="count",
+                  query=f"{sel} and n_ruptures > 0 and n_fragments <= 2"),
+                Q(f"LG.{m}.reformed", f"{m}: most re-formed bridges in one chain", "", ".0f",
+                  file=file, column="n_reformed", agg="max", query=sel),
                 Q(f"LG.{m}.F0", f"{m}: F0 at α = {ref_alpha:g}", "N", ".4g", file=file,
                   column="F0_N", agg="max", query=f"{sel} and {at}"),
                 Q(f"LG.{m}.S_r", f"{m}: rupture distance", "m", ".4g", file=file,
@@ -188,8 +205,10 @@ def quantities(file, ref_alpha):
                   agg="min", query=sel),
                 Q(f"LG.{m}.dv_max", f"{m}: largest front velocity excess over the paper's "
                   "model", "%", "+.2g", file=file, column="front_excess_over_paper_pct",
-                  agg="max", query=sel),
-                Q(f"LG.{m}.e", f"{m}: restitution of LIGGGHTS's Hertz contact", "", ".4f",
+                  agg="max", query=sel)]
+        if m not in STOCK:
+            continue
+        out += [                Q(f"LG.{m}.e", f"{m}: restitution of LIGGGHTS's Hertz contact", "", ".4f",
                   file=file, column="restitution", agg="max", query=sel),
                 Q(f"LG.{m}.v", f"{m}: the speed it is matched at", "m/s", ".4g", file=file,
                   column="restitution_matched_at_m_s", agg="max", query=sel),
@@ -268,13 +287,14 @@ def comparison_table(df):
 
 
 def fig_intact(ctx, runs, n, alphas):
-    """Intact bridges against time, both LIGGGHTS models and the paper's model."""
+    """Intact bridges against time, the LIGGGHTS models and the paper's model."""
     want = [a for a in alphas if all(a in runs.get(m, {}) for m, *_ in MODELS)][:2]
     if not want:
         return None
     fig, axes = plt.subplots(1, len(want), figsize=(5.6 * len(want), 4.2), squeeze=False)
     for ax, a in zip(axes[0], want):
-        for (m, *_), color, ls in zip(MODELS, ("tab:red", "tab:blue", "k"), ("-", "-", "--")):
+        for (m, *_), color, ls in zip(MODELS, ("tab:red", "tab:blue", "tab:green", "k"),
+                                      ("-", "-", "-", "--")):
             t, c = intact_count(runs[m][a], n)
             ax.step(t * US, c, where="post", color=color, ls=ls, label=LABEL[m])
         ax.set_xlabel("time t (µs)")
@@ -337,6 +357,18 @@ def finding_items(df, q, ref):
     out.append(f"The reconstruction from events.csv (run_history.bridge_states / intact_at) "
                f"agrees with the summaries in {t['LG.lig.agree']} of {t['LG.lig.runs']} "
                "LIGGGHTS chains (ruptures, re-formations, fragments at the last rupture).")
+    if q["LG.bagheri.runs"].value > 0:
+        mine = alpha_list(df, "model == 'bagheri' and same_cascade_as_paper == 1")
+        out.append(
+            "**LIGGGHTS + this project's models** (cohesion bagheri and hertz/brilliantov: the "
+            "paper's model compiled into LIGGGHTS, liggghts/models/, docs/liggghts.md): the "
+            f"fragments at the last rupture are the paper model's in {t['LG.bagheri.same']} of "
+            f"{t['LG.bagheri.runs']} chains (α = {mine}); no bridge re-forms (at most "
+            f"{t['LG.bagheri.reformed']} in a chain) and of its {t['LG.bagheri.broke']} chains "
+            f"with ruptures {t['LG.bagheri.whole']} end in at most two fragments: the fragments "
+            "last. Front velocity (ε = 1e-16) against the paper's model: "
+            f"{between(q['LG.bagheri.dv_min'], q['LG.bagheri.dv_max'])}. `make "
+            "liggghts-agreement` compares it with the YADE plugin step by step.")
     return out
 
 
@@ -387,13 +419,14 @@ def build(ctx):
     sec = Section("liggghts", "5. The chain on LIGGGHTS 3.8.0")
     g = grid(ctx)
     sec.p(f"The same chain (n = {g['n']}, α = {', '.join(f'{a:g}' for a in g['alphas'])}) run "
-          "by Debian's LIGGGHTS 3.8.0 with its own liquid-bridge models "
-          "(yade-scripts/liggghts_chain.py, docs/liggghts.md): `pair_style gran model hertz` "
+          "by LIGGGHTS 3.8.0 with its own liquid-bridge models "
+          "(liggghts/liggghts_chain.py, docs/liggghts.md): `pair_style gran model hertz` "
           "with `cohesion washino/capillary/viscous` (Rabinovich's law) or "
           "`easo/capillary/viscous` (Soulié's), Lian's rupture distance, bridges that re-form "
           "(LIGGGHTS's behaviour), `--end settled` (run on until the set of bridges cannot "
-          "change any more), converted into this project's run directory; next to the paper's "
-          "model on the fast engine. Every number below is a cell of data/liggghts.csv or a row "
+          "change any more), converted into this project's run directory; and with this "
+          "project's models compiled into it (`model hertz/brilliantov`, `cohesion bagheri`); "
+          "next to the paper's model on the fast engine. Every number below is a cell of data/liggghts.csv or a row "
           "of data/liggghts-numbers.csv (with its source).")
     if not available():
         sec.p(f"**Not available**: {BINARY} is not installed; this section has no results.")
@@ -425,8 +458,9 @@ def build(ctx):
                        "(blue) and the paper's model (black dashed). Downward steps are "
                        "ruptures, upward steps re-formed bridges."))
     sec.add(Items(finding_items(df, q, ref)))
-    sec.p("**What LIGGGHTS would need to reproduce the paper** (each is a change of its C++ "
-          "source, not of the input deck):")
+    sec.p("**What LIGGGHTS's own models lack to reproduce the paper** (each is a change of "
+          "its C++ source, not of the input deck; this project's models add them, the row "
+          "\"LIGGGHTS + this project's models\"):")
     sec.add(Items(needs_items(q, ref)))
     sec.p("**Documentation against source (confirmed by these runs)**:")
     sec.add(Items(discrepancy_items(q)))
@@ -434,6 +468,8 @@ def build(ctx):
         f"LIGGGHTS 3.8.0 (section 5): easo breaks the paper model's bridges during the cascade "
         f"in {t['LG.easo.same']} of {t['LG.easo.runs']} chains, washino in "
         f"{t['LG.washino.same']} of {t['LG.washino.runs']}; of the {t['LG.lig.broke']} "
-        f"LIGGGHTS chains with ruptures {t['LG.lig.healed']} re-formed a bridge for every "
-        f"rupture and {t['LG.lig.whole']} end as one piece (sphere 1 apart).")
+        f"chains with ruptures on LIGGGHTS's own models {t['LG.lig.healed']} re-formed a "
+        f"bridge for every rupture and {t['LG.lig.whole']} end as one piece (sphere 1 apart); "
+        f"with this project's models {t['LG.bagheri.same']} of {t['LG.bagheri.runs']} chains "
+        "break as the paper's model and keep their fragments.")
     return sec
