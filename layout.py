@@ -2,13 +2,20 @@
 
 The folders are listed once, in layer order; a module may import from its
 own layer and the layers before it, never after (docs/architecture.md).
-Importing this module puts the folders on sys.path. It is the only module
-that edits sys.path; every entry script starts with one bootstrap line that
-makes this file importable:
+The repository root is the import root: the folders that can be packages
+are (`from model import rundir`, relative imports inside a package); the two
+whose names the design fixes with a hyphen (contact-laws/, yade-scripts/)
+cannot be, and their modules are imported by bare name (`import capillary`).
+pyproject.toml declares the same paths for tools (pyright, pytest);
+tests/test_layout.py keeps it equal to this file.
+
+Importing this module puts the root and the bare folders on sys.path. It is
+the only module that edits sys.path; every entry script starts with one
+bootstrap line that makes this file importable:
 
     import sys, pathlib; sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1])); import layout  # noqa: E401,E702
 
-    /usr/bin/python3 layout.py --pythonpath   # the folders as a PYTHONPATH (Dask workers, tools)
+    /usr/bin/python3 layout.py --pythonpath   # the import roots as a PYTHONPATH (Dask workers, tools)
     /usr/bin/python3 layout.py --graph        # the folder-level import graph (Graphviz dot)
     /usr/bin/python3 layout.py --check        # exit 1 if an import points up the layers
 """
@@ -23,31 +30,43 @@ ROOT = Path(__file__).resolve().parent
 LAYERS = (
     ("laws", ("contact-laws",)),
     ("model", ("model",)),
-    ("engines", ("fast-engine",)),
+    ("engines", ("fast_engine",)),
     ("yade", ("yade-scripts",)),
     ("sweeps", ("sweeps",)),
     ("analysis", ("postprocess",)),
     ("tools", ("bench",)),
 )
 FOLDERS = tuple(f for _, folders in LAYERS for f in folders)
+# folders whose modules are imported by bare name (a hyphen: they cannot be packages)
+BARE = ("contact-laws", "yade-scripts")
+PACKAGES = tuple(f for f in FOLDERS if f not in BARE)
 # the code that computes a run's numbers and files: a change anywhere in these
 # folders makes every run new (provenance.code_hash), so sweeps never reuse stale runs
-RUN_CODE = ("contact-laws", "model", "fast-engine", "yade-scripts")
+RUN_CODE = ("contact-laws", "model", "fast_engine", "yade-scripts")
 RUNS = ROOT / "runs"          # default home of run directories
 RESULTS = ROOT / "results"    # committed tables
 
 
+def import_roots():
+    """The directories imports are resolved from: the root, then the bare folders."""
+    return [ROOT] + [ROOT / f for f in BARE]
+
+
 def activate():
-    """Put every folder on sys.path (idempotent). Called on import."""
-    for folder in reversed(FOLDERS):
-        path = str(ROOT / folder)
-        if path not in sys.path:
-            sys.path.insert(0, path)
+    """Put the import roots first on sys.path (idempotent), and drop a package folder
+    that Python put there because a script inside it was run by its path (its modules
+    are imported through the package, never by bare name). Called on import."""
+    inside = {str(ROOT / f) for f in PACKAGES}
+    sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) not in inside]
+    for path in reversed([str(p) for p in import_roots()]):
+        if path in sys.path:
+            sys.path.remove(path)
+        sys.path.insert(0, path)
 
 
 def pythonpath():
-    """The folders as a PYTHONPATH string, lowest layer first, plus the root."""
-    return os.pathsep.join([str(ROOT)] + [str(ROOT / f) for f in FOLDERS])
+    """The import roots as a PYTHONPATH string."""
+    return os.pathsep.join(str(p) for p in import_roots())
 
 
 def layer_of(folder):
@@ -59,19 +78,18 @@ def layer_of(folder):
 
 
 def module_folders():
-    """{module name: folder} of every module and package in the layer folders."""
-    found = {}
-    for folder in FOLDERS:
+    """{top-level import name: folder}: the modules of the bare folders, the packages."""
+    found = {f: f for f in PACKAGES}
+    for folder in BARE:
         for path in sorted((ROOT / folder).iterdir()):
             if path.suffix == ".py":
                 found[path.stem] = folder
-            elif (path / "__init__.py").is_file():
-                found[path.name] = folder
     return found
 
 
 def imports(path):
-    """Top-level module names imported anywhere in the file `path` (any depth)."""
+    """Top-level names imported anywhere in the file `path` (any depth; relative
+    imports stay inside the file's package and are left out)."""
     tree = ast.parse(Path(path).read_text(), str(path))
     names = set()
     for node in ast.walk(tree):
@@ -95,12 +113,25 @@ def edges():
     return out
 
 
+def package_modules():
+    """{module name: package} of the modules inside the packages (never bare names)."""
+    return {p.stem: folder for folder in PACKAGES for p in sorted((ROOT / folder).glob("*.py"))
+            if p.stem != "__init__"}
+
+
 def violations():
-    """Imports that point to a later layer, or between folders of the same layer."""
+    """Imports that point to a later layer, or between folders of the same layer, and
+    bare imports of a package's module (tools resolve `from model import rundir`)."""
     bad = []
     for (src, dst), files in sorted(edges().items()):
         if layer_of(dst) >= layer_of(src):
             bad += [f"{f} imports {dst}/ ({LAYERS[layer_of(dst)][0]} layer)" for f in files]
+    inside, owner = package_modules(), module_folders()
+    for folder in FOLDERS:
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            for name in sorted(imports(path) & (set(inside) - set(owner))):
+                bad.append(f"{path.relative_to(ROOT)} imports {name} by bare name "
+                           f"(from {inside[name]} import {name})")
     return bad
 
 
@@ -120,7 +151,7 @@ if __name__ == "__main__":
     import argparse
     ap = argparse.ArgumentParser(prog="layout.py", description=__doc__.split("\n\n")[0])
     group = ap.add_mutually_exclusive_group(required=True)
-    group.add_argument("--pythonpath", action="store_true", help="print the folders as PYTHONPATH")
+    group.add_argument("--pythonpath", action="store_true", help="print the import roots as PYTHONPATH")
     group.add_argument("--graph", action="store_true", help="print the import graph (dot)")
     group.add_argument("--check", action="store_true",
                        help="list imports that point up the layers; exit 1 if any")

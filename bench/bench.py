@@ -18,7 +18,7 @@ of things measured interleaved in this run (A B A B ..., medians):
   sweep    the paper grid (300 runs) with sweeps/sweep.py on 2 cores, and
            runs per second of the batched fast engine.
 
-The fast engine is fast-engine/kernel.py (through batch.run_batch,
+The fast engine is fast_engine/kernel.py (through batch.run_batch,
 as fast_chain.py and the sweeps run it). YADE runs are subprocesses
 (`yade -n -x bench/...`); times are wall-clock unless a column says CPU
 (process time, which a loaded machine inflates less). --quick: fewer
@@ -41,14 +41,13 @@ BENCH = Path(__file__).resolve().parent
 sys.path.insert(0, str(BENCH.parent))  # bootstrap: layout.py
 import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
-import numba_cache  # noqa: E402
+from bench import numba_cache  # noqa: E402
 
 numba_cache.configure()  # bench's compiled kernels (and this run's subprocesses') cache here
 
 import numpy as np  # noqa: E402
 
-import parameters  # noqa: E402
-import rundir  # noqa: E402
+from model import parameters, rundir  # noqa: E402
 
 PY = "/usr/bin/python3"
 MARK = "RESULT-JSON:"
@@ -161,7 +160,7 @@ def section_plugin(args):
         row["raw"] = res
         out["rows"].append(row)
         out["targets"].append(target(
-            1, f"YADE plugin / YADE native, µs per step, n = {n} (#19.4)", row["ratio"],
+            1, f"YADE plugin / YADE native, µs per step, n = {n}", row["ratio"],
             3.0 if n == 32 else 1.5, unit="x",
             note=f"{row['plugin_us']:.3g} / {row['native_us']:.3g} µs; CPU time "
                  f"{row['ratio_cpu']:.3g}x"))
@@ -192,7 +191,7 @@ def section_profile(args):
 def chain_run(engine, out):
     """One run of the real command line (chain.py / fast_chain.py); returns its summary."""
     script = (["yade", "-n", "-x", layout.ROOT / "yade-scripts" / "chain.py"] if engine == "yade"
-              else [PY, layout.ROOT / "fast-engine" / "fast_chain.py"])
+              else [PY, layout.ROOT / "fast_engine" / "fast_chain.py"])
     t0 = time.perf_counter()
     proc = subprocess.run([str(c) for c in script] + ["--n", "32", "--alpha", "2", "--out",
                                                       str(out)], capture_output=True, text=True,
@@ -260,7 +259,7 @@ def section_fast(args):
                100, "higher", "x",
                note=f"{row['yade_loop_s']:.3g} s / {row['fast_kernel_s']:.3g} s; "
                     f"bit-identical outputs: {fmt(identical)}"),
-        target(2, "fast engine / YADE plugin, n = 32, α = 2 (with output, #19.5)",
+        target(2, "fast engine / YADE plugin, n = 32, α = 2 (with output)",
                row["speedup_with_output"], 100, "higher", "x",
                note=f"{row['yade_total_s']:.3g} s / {row['fast_total_s']:.3g} s"),
         target(2, "fast engine: load compiled kernel / cold compile", row["fast_load_s"], None,
@@ -277,7 +276,7 @@ def output_profile(n, reps):
     """
     import cProfile
     import pstats
-    import batch
+    from fast_engine import batch
     log(f"fast engine: profile of a run with output, n = {n}")
     p = parameters.make(n=n, alpha=2.0)
     batch.warm_up()
@@ -315,8 +314,8 @@ def final_state(run_dir):
 
 def section_limit(args):
     """ns per sphere-step: fast engine vs the C and numba reference loops, whole alpha = 2 runs."""
-    import batch
-    import reference
+    from fast_engine import batch
+    from bench import reference
     out = {"rows": [], "targets": []}
     build = Path(tempfile.mkdtemp(prefix="bench-build-"))
     try:
@@ -376,12 +375,12 @@ def section_limit(args):
         if simd_fn:
             row["fast_over_simd"] = row["fast_ns"] / row["ref-simd_ns"]
             out["targets"].append(target(
-                3, f"fast engine / SIMD C reference, per sphere-step, n = {n} (#19.1)",
+                3, f"fast engine / SIMD C reference, per sphere-step, n = {n}",
                 row["fast_over_simd"], 1.5 if n == 1024 else None, unit="x",
                 note=f"{row['fast_ns']:.3g} / {row['ref-simd_ns']:.3g} ns; same final bits: "
                      f"{fmt(same.get('ref-simd'))}"))
         if n == 1024:
-            out["targets"].append(target(3, "fast engine, ns per sphere-step, n = 1024 (#19.1)",
+            out["targets"].append(target(3, "fast engine, ns per sphere-step, n = 1024",
                                          row["fast_ns"], 4.0, unit="ns"))
         out["rows"].append(row)
         note = f"{row['fast_ns']:.3g} / {row[f'{ref}_ns']:.3g} ns; same final bits: " \
@@ -395,7 +394,7 @@ def section_limit(args):
     return out
 
 
-# --- #19.2 the quiet tail, #19.3 a long chain ---------------------------------------------------
+# --- the quiet tail, a long chain ------------------------------------------------------------
 
 END_T_MAX = 1e-3  # s: long enough for every chain of this file to reach its end
 
@@ -403,8 +402,8 @@ END_T_MAX = 1e-3  # s: long enough for every chain of this file to reach its end
 def kernel_run(n, alpha=2.0, skip=True, t_max=END_T_MAX):
     """One chain through kernel.advance alone (no output), in-process, to its end (the
     default t_max would stop n >= 4096 early); seconds, steps, state."""
-    import batch
-    import kernel
+    from fast_engine import batch
+    from fast_engine import kernel
     p = parameters.make(n=n, alpha=alpha, t_max=t_max)
     chains, state = batch.pack([parameters.RunSpec("fast", p, parameters.OutputOptions())])
     chains.ipar[:, kernel.I_SKIP_QUIET] = int(skip)
@@ -419,7 +418,7 @@ def kernel_run(n, alpha=2.0, skip=True, t_max=END_T_MAX):
 
 def section_quiet(args):
     """The kernel with and without skipping the quiet tail (exact: same final bits), interleaved."""
-    import batch
+    from fast_engine import batch
     batch.warm_up()
     out = {"rows": [], "targets": []}
     sizes = ((256, args.reps + 2), (1024, args.reps)) + (() if args.quick else ((4096, 1),))
@@ -435,7 +434,7 @@ def section_quiet(args):
         row["saved"] = 1.0 - row["skip_s"] / row["full_s"]
         out["rows"].append(row)
         out["targets"].append(target(
-            6, f"quiet tail skipped: time saved, n = {n} (#19.2)", 100 * row["saved"], None,
+            6, f"quiet tail skipped: time saved, n = {n}", 100 * row["saved"], None,
             unit="%", note=f"{row['skip_s']:.3g} s / {row['full_s']:.3g} s; same final bits: "
                            f"{fmt(same)}"))
     return out
@@ -443,17 +442,17 @@ def section_quiet(args):
 
 def section_long(args):
     """One chain of n = 8192, alpha = 2, to the end (t_max 1e-3), kernel alone, one core."""
-    import batch
+    from fast_engine import batch
     batch.warm_up()
     n = 1024 if args.quick else 8192
     log(f"long chain, n = {n} (load {loadavg()})")
-    import kernel
+    from fast_engine import kernel
     r = kernel_run(n)
     row = {"n": n, "steps": r["steps"], "seconds": r["seconds"], "cpu_s": r["cpu_s"],
            "status": r["status"], "sphere_steps_per_s": (r["steps"] + 1) * n / r["seconds"]}
     ended = r["status"] == kernel.COLLAPSED  # the end of the cascade, not the time limit
     out = {"rows": [row], "targets": [target(
-        7, f"one chain, n = {n}, α = 2, to the end, kernel wall time (#19.3)", r["seconds"],
+        7, f"one chain, n = {n}, α = 2, to the end, kernel wall time", r["seconds"],
         60.0 if n == 8192 else None, unit="s",
         note=f"{r['steps']} steps, {row['sphere_steps_per_s']:.3g} sphere-steps/s, one core "
              f"(CPU {r['cpu_s']:.3g} s); reached the end: {fmt(ended)}")]}
@@ -555,10 +554,10 @@ def _earlier_plugin_run(earlier, n):
 
 def section_sweep(args):
     """The paper grid through sweeps/sweep.py (2 workers), and the batched fast engine."""
-    import batch
-    import grids
-    import engines
-    import executors
+    from fast_engine import batch
+    from sweeps import grids
+    from sweeps import runners
+    from sweeps import executors
     import layout
     alphas = "1.05:1.3:0.05 1.5 2 3 4.5" if args.quick else grids.PAPER_ALPHAS
     ns = "16 32 64" if args.quick else grids.PAPER_NS
@@ -582,7 +581,7 @@ def section_sweep(args):
         log(f"sweep: {len(points)} runs through run_batch in one process")
         busy, t0 = 0.0, time.perf_counter()
         sphere_steps = 0
-        for task in engines.make_tasks(points, 1):
+        for task in runners.make_tasks(points, 1):
             specs = [dataclasses.replace(pt, output=dataclasses.replace(
                 pt.output, out=str(root / "batch" / Path(pt.out).name))) for pt in task]
             for o in batch.run_batch(specs):

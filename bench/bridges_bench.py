@@ -48,7 +48,7 @@ from yade.wrapper import (Bo1_Sphere_Aabb, ForceResetter, FrictMat,  # noqa: E40
                           Law2_ScGeom_MindlinPhys_Mindlin, Law2_ScGeom_ViscElCapPhys_Basic,
                           NewtonIntegrator, ViscElCapMat)
 
-import parameters  # noqa: E402
+from model import parameters  # noqa: E402
 from capillary_bridges import CapillaryBridges  # noqa: E402
 
 O = yade.Omega()

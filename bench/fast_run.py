@@ -4,7 +4,7 @@
 
 Imports the fast engine, compiles or loads its kernel (batch.warm_up,
 timed: set NUMBA_CACHE_DIR to an empty directory for a cold compile), runs
-the chain with batch.run_batch as fast-engine/fast_chain.py does, and
+the chain with batch.run_batch as fast_engine/fast_chain.py does, and
 prints `RESULT-JSON:{...}`: the compile/load time, the kernel time (the
 summary's wall_time_s), the run time including output, the step count,
 the peak RSS of the process (VmHWM, bench/rss.py) and the size of the
@@ -26,10 +26,9 @@ BENCH = Path(__file__).resolve().parent
 sys.path.insert(0, str(BENCH.parent))  # bootstrap: layout.py
 import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
-import numba_cache  # noqa: E402
-import parameters  # noqa: E402
-import provenance  # noqa: E402
-from rss import peak_rss_kb  # noqa: E402
+from bench import numba_cache  # noqa: E402
+from model import parameters, provenance  # noqa: E402
+from bench.rss import peak_rss_kb  # noqa: E402
 
 numba_cache.configure()  # before kernel is imported
 
@@ -42,7 +41,7 @@ def main(argv=None):
     ap.add_argument("--out", default=None, help="keep the run directory here")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    import batch
+    from fast_engine import batch
     imported = time.perf_counter() - t0
     compile_s = batch.warm_up()
     t0 = time.perf_counter()

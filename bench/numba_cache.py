@@ -2,11 +2,11 @@
 
 numba's on-disk cache is checked against the file that defines a function
 only, not against the functions it calls (a cached kernel would keep an old
-force law after contact-laws/ changes). fast-engine/kernel.py therefore
+force law after contact-laws/ changes). fast_engine/kernel.py therefore
 keys its cache directory by a hash of the law sources and itself; bench does
 the same for everything it compiles (the laws, kernel.py and its own
 reference.py), so a change of any of them means a new directory, and bench
-never writes into fast-engine/__pycache__.
+never writes into fast_engine/__pycache__.
 
 `configure()` must run before kernel is imported (kernel keeps an
 NUMBA_CACHE_DIR that is already set). An NUMBA_CACHE_DIR set by the caller
@@ -20,7 +20,7 @@ from pathlib import Path
 BENCH = Path(__file__).resolve().parent
 ROOT = BENCH.parent
 SOURCES = (ROOT / "contact-laws" / "capillary.py", ROOT / "contact-laws" / "hertz.py",
-           ROOT / "fast-engine" / "kernel.py", BENCH / "reference.py")
+           ROOT / "fast_engine" / "kernel.py", BENCH / "reference.py")
 
 
 def cache_dir():

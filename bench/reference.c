@@ -5,7 +5,7 @@
  * force (contact value for S <= 0), rupture with its interpolated time, the
  * front test for every eps (one division per bridge), the clipped viscoelastic
  * Hertz force, the end test, and YADE's leapfrog for the interior spheres.
- * The operations are those of fast-engine/fastchain.py in the same order, so
+ * The operations are those of fast_engine/fastchain.py in the same order, so
  * a run gives bit-identical positions and velocities (bench.py checks this);
  * the force laws are restated here only because this is C: the project's
  * single source stays contact-laws/ (bench/reference_numba.py uses it).

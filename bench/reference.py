@@ -22,15 +22,15 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numba_cache
+from . import numba_cache
 
 numba_cache.configure()  # before kernel: bench's own cache directory
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
-import kernel  # noqa: E402
-import parameters  # noqa: E402
+from fast_engine import kernel  # noqa: E402
+from model import chain_rules, parameters  # noqa: E402
 
 BENCH = Path(__file__).resolve().parent
 C_SOURCE = BENCH / "reference.c"
@@ -94,7 +94,7 @@ def _state(p, d):
         raise ValueError("the C reference implements the Bagheri law only")
     par = np.zeros(N_PAR)
     par[:9] = (d.dt, 2.0 * p.radius, d.S_r, d.contact_force, d.mass, d.rho, d.damp, p.t_max,
-               parameters.OVERLAP_LIMIT * p.radius)
+               chain_rules.OVERLAP_LIMIT * p.radius)
     par[9:] = d.coeffs[:5]
     intact = np.ones(nb, np.uint8)
     intact[0] = 0

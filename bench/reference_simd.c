@@ -1,7 +1,7 @@
 /* The SIMD limit for the fast engine: the step of reference.c as loops over the bridges
  * that the compiler vectorizes (gcc -O3 -march=native, see the -fopt-info-vec report
  * that reference.py can print), in the same arithmetic, the same order of operations
- * and the same structure as fast-engine/kernel.py's `advance`:
+ * and the same structure as fast_engine/kernel.py's `advance`:
  *
  *   the common step (k > 0, no rupture) in two branch-free passes: gaps, guard and
  *   flags, and the first/last intact stretched bridge (kernel._gaps_and_flags); then

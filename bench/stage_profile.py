@@ -35,8 +35,7 @@ import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 import yade  # noqa: E402
 
 import scene  # noqa: E402
-import parameters  # noqa: E402
-import rundir  # noqa: E402
+from model import parameters, rundir  # noqa: E402
 
 O = yade.Omega()
 STAMP = "_bench_stamp"
@@ -59,7 +58,7 @@ def instrument(source):
     inserts.append((last.end_lineno, f"{indent}{STAMP}(None)"))
     for index, text in sorted(inserts, reverse=True):
         lines.insert(index, text)
-    return f"from stage_timer import stamp as {STAMP}\n" + "\n".join(lines)
+    return f"from bench.stage_timer import stamp as {STAMP}\n" + "\n".join(lines)
 
 
 def time_loop(n_steps, runner=None):
@@ -167,7 +166,7 @@ def main(argv):
     ap.add_argument("--reps", type=int, default=3)
     args = ap.parse_args(argv)
     import importlib.util
-    import stage_timer
+    from bench import stage_timer
     p = parameters.make(n=args.n, alpha=args.alpha)
     d = parameters.derive(p)
     with tempfile.TemporaryDirectory(prefix="stage-profile-") as tmp:

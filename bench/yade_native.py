@@ -34,8 +34,8 @@ from yade.wrapper import (Bo1_Sphere_Aabb, ForceResetter, InsertionSortCollider,
                           Ip2_ViscElCapMat_ViscElCapMat_ViscElCapPhys,
                           Law2_ScGeom_ViscElCapPhys_Basic, NewtonIntegrator, ViscElCapMat)
 
-import parameters  # noqa: E402
-from rss import peak_rss_kb  # noqa: E402
+from model import parameters  # noqa: E402
+from bench.rss import peak_rss_kb  # noqa: E402
 
 O = yade.Omega()
 

@@ -39,11 +39,9 @@ import scene  # noqa: E402
 _t_import = time.perf_counter()
 from bridge_engine import BridgeEngine  # noqa: E402
 IMPORT_S = time.perf_counter() - _t_import
-import parameters  # noqa: E402
-import provenance  # noqa: E402
-import rundir  # noqa: E402
-from rss import peak_rss_kb  # noqa: E402
-import outcome  # noqa: E402
+from model import parameters, provenance, rundir  # noqa: E402
+from bench.rss import peak_rss_kb  # noqa: E402
+from model import outcome  # noqa: E402
 
 O = yade.Omega()
 

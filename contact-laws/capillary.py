@@ -5,28 +5,24 @@ V bridge liquid volume (m^3), R sphere radius (m), theta contact angle (rad),
 gamma surface tension (N/m). They broadcast like numpy and return the
 attractive force in N (>= 0). Model: SPEC.md sections 3 and 4.
 
-One source of truth for the engines: every law is written once, in
-`separated_kernel`, as plain arithmetic on per-run coefficients (`prepare`).
-The numpy functions below call it on arrays; the fast engine compiles the
-very same function with numba and calls it on scalars. The hot path of the
-Bagheri law uses only + - * /, so both engines round identically.
+One record per law (`Law`, in the registry `LAWS`; its code is its index):
+its coefficients (`prepare`), its force for S > 0 as plain arithmetic on
+them, its slope dF/dS, its label and colour, whether numba compiles it and
+whether its arithmetic is + - * / and sqrt only (then numpy and compiled code
+round identically). Every consumer iterates the registry or asks `law(name)`,
+which refuses an unknown law; `register` adds one. The numpy functions call a
+law's force on arrays; the compiled engines build their dispatch on the law
+code from the registry (`dispatch_source`).
 """
 import math
 import warnings
+from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
 from errors import ExtrapolationWarning, ParameterError
 
-# Law codes: the integers the compiled engine dispatches on.
-BAGHERI, WILLETT_NUMERIC, WILLETT_ANALYTIC, RABINOVICH, TABULATED = range(5)
-LAW_CODES = {
-    "bagheri": BAGHERI,
-    "willett-numeric": WILLETT_NUMERIC,
-    "willett-analytic": WILLETT_ANALYTIC,
-    "rabinovich": RABINOVICH,
-    "young-laplace": TABULATED,
-}
 N_COEFFS = 6
 
 # Fit domain of Bagheri et al. (2024): 1e-6 <= V/R^3 <= 0.1, 0 <= theta <= 50 deg.
@@ -81,6 +77,9 @@ def check_bagheri_domain(V, R, theta):
     return False
 
 
+RUPTURE_MODELS = ("willett", "lian", "young-laplace")
+
+
 def rupture_distance(V, R, theta, model="willett"):
     """Rupture distance S_r (m), full surface gap at which a bridge breaks.
 
@@ -88,17 +87,21 @@ def rupture_distance(V, R, theta, model="willett"):
     dimensional form S_r = (1 + theta/2) (V^(1/3) + V^(2/3) / (10 R))
     (SPEC.md section 3; the same expression as YADE's ViscElCapPhys.sCrit).
     model="lian": Lian, Thornton & Adams, J. Colloid Interface Sci. 161, 138
-    (1993), S_r = (1 + theta/2) V^(1/3).
+    (1993), S_r = (1 + theta/2) V^(1/3). model="young-laplace": the largest gap
+    with a stable Young-Laplace bridge (young_laplace.rupture_distance).
     """
+    if model not in RUPTURE_MODELS:
+        raise ParameterError("model", f"unknown rupture model {model!r}", ", ".join(RUPTURE_MODELS))
     _check_physical(V, R, theta)
+    if model == "young-laplace":
+        import young_laplace  # scipy, loaded only when the exact bridge is asked for
+        return young_laplace.rupture_distance(V, R, theta)
     V, R, theta = (np.asarray(a, dtype=float) for a in (V, R, theta))
     cube = np.cbrt(V)
     if model == "willett":
         out = (1 + 0.5 * theta) * (cube + cube * cube / (10 * R))
-    elif model == "lian":
-        out = (1 + 0.5 * theta) * cube
     else:
-        raise ParameterError("model", f"unknown rupture model {model!r}", "willett, lian")
+        out = (1 + 0.5 * theta) * cube
     return out[()] if out.ndim == 0 else out
 
 
@@ -137,34 +140,111 @@ def willett_coefficients(v, theta):
     return f1, f2, f3, f4
 
 
-def separated_kernel(S, law, c, table):
-    """Force (N) of an intact bridge at gap S > 0 for law code `law`.
+# --- the laws, each as coefficients, a force for S > 0 and a slope dF/dS --------------------
+# force(S, c, table) and slope(S, c, table, V, R, theta, gamma) work on scalars (numba
+# compiles `force`) and on numpy arrays; c holds the N_COEFFS per-run coefficients.
 
-    `c` holds the per-run coefficients from `prepare`, `table` the force table
-    of the tabulated law (empty otherwise). S must be > 0: contact (S <= 0)
-    is handled by the caller with `prepare`'s contact value. Works on a
-    scalar (compiled by numba in the fast engine) and on numpy arrays.
-    """
-    if law == BAGHERI:
-        # c = F_c(0), S_r, a_s, c*b_s*a_s, c*b_s   (Bagheri et al. 2024, eq. 27)
-        s = S / c[1]
-        return c[0] * (1.0 + c[2] * s) / (1.0 + c[3] * s + c[4] * s * s)
-    if law == WILLETT_NUMERIC:
-        # c = 2 pi R gamma, sqrt(V/R), f1, f2, f3, f4; Willett 2000 appendix
-        ls = np.log((S / 2.0) / c[1])
-        return c[0] * np.exp(c[2] - c[3] * np.exp(c[4] * ls + c[5] * ls * ls))
-    if law == WILLETT_ANALYTIC:
-        # c = 2 pi R gamma cos(theta), sqrt(V/R); Willett 2000 eqs. 12-13
-        sp = (S / 2.0) / c[1]
-        return c[0] / (1.0 + 2.1 * sp + 10.0 * sp * sp)
-    if law == RABINOVICH:
-        # c = 2 pi R gamma, 2V/(pi R), R, theta; Rabinovich 2005 eqs. 19, 20, A3, where
-        # S (sqrt(1 + 2V/(pi R S^2)) - 1) is written as 2V/(pi R) / (sqrt(S^2 + 2V/(pi R)) + S)
-        # so that it neither cancels at large S nor overflows at tiny S
-        u = c[1] / (np.sqrt(S * S + c[1]) + S)
-        fill = np.sqrt(u / c[2])
-        return c[0] * np.cos(c[3]) / (1.0 + S / u) + c[0] * np.sin(fill) * np.sin(c[3] + fill)
-    # TABULATED: table[0] = gap grid (m, ascending, from 0), table[1] = forces (N);
+def _bagheri_prepare(V, R, theta, gamma, _table):
+    f0, a_s, b_s, cc = bagheri_coefficients(V / R ** 3, theta)
+    c = np.zeros(N_COEFFS)
+    c[:5] = f0 * gamma * R, rupture_distance(V, R, theta), a_s, cc * b_s * a_s, cc * b_s
+    return c, c[0]
+
+
+def _bagheri_force(S, c, table):
+    # c = F_c(0), S_r, a_s, c*b_s*a_s, c*b_s   (Bagheri et al. 2024, eq. 27)
+    s = S / c[1]
+    return c[0] * (1.0 + c[2] * s) / (1.0 + c[3] * s + c[4] * s * s)
+
+
+def _bagheri_slope(S, c, table, V, R, theta, gamma):
+    # F = F0 (1 + a s) / (1 + B s + C s^2), s = S/S_r; c = F0, S_r, a, B, C
+    s = S / c[1]
+    den = 1.0 + c[3] * s + c[4] * s * s
+    num = c[2] * den - (1.0 + c[2] * s) * (c[3] + 2.0 * c[4] * s)
+    return c[0] / c[1] * num / (den * den)
+
+
+def _willett_numeric_prepare(V, R, theta, gamma, _table):
+    f1, f2, f3, f4 = willett_coefficients(V / R ** 3, theta)
+    if not (f4 < 0 or (f4 == 0 and f3 > 0)):
+        raise ParameterError("V", "Willett fit has no finite contact limit here",
+                             "the fit's domain, V/R^3 <= 0.1")
+    c = np.array([2 * math.pi * R * gamma, math.sqrt(V / R), f1, f2, f3, f4])
+    return c, c[0] * math.exp(f1)
+
+
+def _willett_numeric_force(S, c, table):
+    # c = 2 pi R gamma, sqrt(V/R), f1, f2, f3, f4; Willett 2000 appendix
+    ls = np.log((S / 2.0) / c[1])
+    return c[0] * np.exp(c[2] - c[3] * np.exp(c[4] * ls + c[5] * ls * ls))
+
+
+def _willett_numeric_slope(S, c, table, V, R, theta, gamma):
+    # F = c0 exp(f1 - f2 exp(f3 l + f4 l^2)), l = ln(S / (2 sqrt(V/R)))
+    ls = np.log((S / 2.0) / c[1])
+    inner = c[3] * np.exp(c[4] * ls + c[5] * ls * ls)
+    return -_willett_numeric_force(S, c, table) * inner * (c[4] + 2 * c[5] * ls) / S
+
+
+def _willett_analytic_prepare(V, R, theta, gamma, _table):
+    c = np.zeros(N_COEFFS)
+    c[:2] = 2 * math.pi * R * gamma * math.cos(theta), math.sqrt(V / R)
+    return c, c[0]
+
+
+def _willett_analytic_force(S, c, table):
+    # c = 2 pi R gamma cos(theta), sqrt(V/R); Willett 2000 eqs. 12-13
+    sp = (S / 2.0) / c[1]
+    return c[0] / (1.0 + 2.1 * sp + 10.0 * sp * sp)
+
+
+def _willett_analytic_slope(S, c, table, V, R, theta, gamma):
+    # F = c0 / (1 + 2.1 s + 10 s^2), s = S / (2 sqrt(V/R))
+    sp = (S / 2.0) / c[1]
+    den = 1.0 + 2.1 * sp + 10.0 * sp * sp
+    return -c[0] * (2.1 + 20.0 * sp) / (2.0 * c[1] * den * den)
+
+
+def _rabinovich_prepare(V, R, theta, gamma, _table):
+    c = np.zeros(N_COEFFS)
+    c[:4] = 2 * math.pi * R * gamma, 2 * V / (math.pi * R), R, theta
+    # S -> 0+: dsp -> sqrt(V / (2 pi R)) so S/(2 dsp) -> 0, and the filling
+    # angle tends to (2V / (pi R^3))^(1/4), not to 0 as YADE's S == 0 branch has it
+    fill0 = (2 * V / (math.pi * R ** 3)) ** 0.25
+    return c, c[0] * (math.cos(theta) + math.sin(fill0) * math.sin(theta + fill0))
+
+
+def _rabinovich_force(S, c, table):
+    # c = 2 pi R gamma, 2V/(pi R), R, theta; Rabinovich 2005 eqs. 19, 20, A3, where
+    # S (sqrt(1 + 2V/(pi R S^2)) - 1) is written as 2V/(pi R) / (sqrt(S^2 + 2V/(pi R)) + S)
+    # so that it neither cancels at large S nor overflows at tiny S
+    u = c[1] / (np.sqrt(S * S + c[1]) + S)
+    fill = np.sqrt(u / c[2])
+    return c[0] * np.cos(c[3]) / (1.0 + S / u) + c[0] * np.sin(fill) * np.sin(c[3] + fill)
+
+
+def _rabinovich_slope(S, c, table, V, R, theta, gamma):
+    # F = c0 cos(t) / (1 + S/u) + c0 sin(f) sin(t + f), with r = sqrt(S^2 + c1),
+    # u = c1 / (r + S), f = sqrt(u / R); then du/dS = -u/r and df/dS = -f / (2 r)
+    r = np.sqrt(S * S + c[1])
+    u = c[1] / (r + S)
+    fill = np.sqrt(u / c[2])
+    g = 1.0 + S / u
+    return (-c[0] * np.cos(c[3]) * (r + S) / (u * r * g * g)
+            - c[0] * np.sin(c[3] + 2.0 * fill) * fill / (2.0 * r))
+
+
+def _tabulated_prepare(V, R, theta, gamma, table):
+    table = np.ascontiguousarray(table, dtype=float)
+    if table.ndim != 2 or table.shape[0] != 2 or table.shape[1] < 2 or table[0, 0] != 0:
+        raise ParameterError("table", "not a (2, N) gap/force table starting at S = 0",
+                             "shape (2, N >= 2), table[0, 0] == 0")
+    return np.zeros(N_COEFFS), float(table[1, 0])
+
+
+def _tabulated_force(S, c, table):
+    # table[0] = gap grid (m, ascending, from 0), table[1] = forces (N);
     # piecewise-linear interpolation, constant beyond the last grid point
     grid, values = table[0], table[1]
     j = np.minimum(np.searchsorted(grid, S, side="right") - 1, grid.size - 2)
@@ -172,69 +252,167 @@ def separated_kernel(S, law, c, table):
     return values[j] * (1.0 - w) + values[j + 1] * w
 
 
+def _young_laplace_curve(S, V, R, theta, gamma):
+    import young_laplace
+    return young_laplace.force_curve(S, V, R, theta, gamma)
+
+
+def _young_laplace_slope(S, c, table, V, R, theta, gamma):
+    # the slope of the exact force curve, not of its piecewise-linear table
+    import young_laplace
+    S = np.asarray(S, dtype=float)
+    out = young_laplace.force_slope(np.atleast_1d(S), V, R, theta, gamma).reshape(S.shape)
+    return out[()] if out.ndim == 0 else out
+
+
+@dataclass(frozen=True)
+class Law:
+    """One capillary law: everything a consumer needs, in one record.
+
+    name: the value of --capillary; label: its name and source (figures, report);
+    colour: its matplotlib colour in every figure; prepare(V, R, theta, gamma,
+    table) -> (coefficients, contact force F_c(0) in N); force(S, c, table) -> N,
+    the force of an intact bridge at S > 0 (plain arithmetic: numba compiles it);
+    slope(S, c, table, V, R, theta, gamma) -> dF/dS in N/m at S > 0; bitwise: only
+    + - * / and sqrt, so numpy and compiled code give the same bits; compiles:
+    numba compiles `force` (the fast engine can run the law); curve: for a law
+    that interpolates a gap/force table (`table`), curve(S, V, R, theta, gamma)
+    gives the forces (N) the table samples.
+    """
+    name: str
+    label: str
+    colour: str
+    prepare: Callable
+    force: Callable
+    slope: Callable
+    bitwise: bool
+    compiles: bool = True
+    curve: Callable = None
+
+    @property
+    def tabulated(self):
+        return self.curve is not None
+
+
+# The registry, in code order. An entry here is all a new law needs.
+LAWS = [
+    Law("bagheri", "Bagheri 2024 (paper's law)", "k", _bagheri_prepare, _bagheri_force,
+        _bagheri_slope, bitwise=True),
+    Law("willett-numeric", "Willett 2000, full fit", "tab:blue", _willett_numeric_prepare,
+        _willett_numeric_force, _willett_numeric_slope, bitwise=False),
+    Law("willett-analytic", "Willett 2000, analytic", "tab:orange", _willett_analytic_prepare,
+        _willett_analytic_force, _willett_analytic_slope, bitwise=True),
+    Law("rabinovich", "Rabinovich 2005", "tab:red", _rabinovich_prepare, _rabinovich_force,
+        _rabinovich_slope, bitwise=False),
+    Law("young-laplace", "Young-Laplace, exact (tabulated)", "tab:green", _tabulated_prepare,
+        _tabulated_force, _young_laplace_slope, bitwise=True, curve=_young_laplace_curve),
+]
+
+
+def names():
+    """The names of every registered law, in code order."""
+    return tuple(entry.name for entry in LAWS)
+
+
+def code(name):
+    """The code (registry index) of law `name`; ParameterError if there is none."""
+    for i, entry in enumerate(LAWS):
+        if entry.name == name:
+            return i
+    raise ParameterError("law", f"unknown capillary law {name!r}", ", ".join(names()))
+
+
+def law(key):
+    """The Law record of a name or a code; ParameterError for an unknown one."""
+    if isinstance(key, str):
+        return LAWS[code(key)]
+    if isinstance(key, (int, np.integer)) and 0 <= key < len(LAWS):
+        return LAWS[key]
+    raise ParameterError("law", f"unknown capillary law code {key!r}", ", ".join(names()))
+
+
+def register(entry):
+    """Add a Law to the registry; returns its code. Its name must be new."""
+    if not isinstance(entry, Law):
+        raise ParameterError("law", f"not a capillary.Law: {entry!r}", "a capillary.Law record")
+    if entry.name in names():
+        raise ParameterError("law", f"{entry.name!r} is registered already", "a new name")
+    LAWS.append(entry)
+    return len(LAWS) - 1
+
+
+BAGHERI, WILLETT_NUMERIC, WILLETT_ANALYTIC, RABINOVICH, TABULATED = map(
+    code, ("bagheri", "willett-numeric", "willett-analytic", "rabinovich", "young-laplace"))
+
+
+def separated_kernel(S, law, c, table):
+    """Force (N) of an intact bridge at gap S > 0 for law code `law` (numpy).
+
+    `c` holds the per-run coefficients from `prepare`, `table` the force table
+    of a tabulated law (ignored otherwise). S must be > 0: contact (S <= 0)
+    is handled by the caller with `prepare`'s contact value.
+    """
+    return LAWS[law].force(S, c, table)
+
+
+def table(law, V, R, theta, gamma, S_max, points):
+    """(2, points) gap/force table of a tabulated law on 0..S_max (m), None for a law
+    without one; ParameterError if the law has no finite force up to S_max."""
+    entry = LAWS[code(law)]
+    if not entry.tabulated:
+        return None
+    S = np.linspace(0.0, S_max, points)
+    out = np.vstack([S, entry.curve(S, V, R, theta, gamma)])
+    if not np.all(np.isfinite(out[1])):
+        raise ParameterError("rupture", f"S_r = {S_max:.5g} m is beyond the largest gap at which "
+                             f"the {law} bridge exists", "a rupture distance inside it")
+    return out
+
+
+def dispatch_source(codes):
+    """Python source of `separated_kernel(S, law, c, table)` as an if-chain over the law
+    codes `codes`, calling `_force_<code>(S, c, table)` (globals the caller provides,
+    e.g. numba-compiled Law.force); an unlisted code gives NaN, never another law."""
+    lines = ["def separated_kernel(S, law, c, table):"]
+    for i in codes:
+        lines += [f"    if law == {int(i)}:", f"        return _force_{int(i)}(S, c, table)"]
+    return "\n".join(lines + ["    return S * math.nan", ""])
+
+
 def prepare(law, V, R, theta, gamma, table=None):
     """Per-run coefficients of a law: returns (code, c, contact_force, table).
 
-    law: one of LAW_CODES. The contact force is the S -> 0+ limit of the law,
-    used frozen for every S <= 0 (SPEC.md section 6). For "young-laplace",
-    `table` is a (2, N) array: gaps (m, ascending, first 0) and forces (N).
-    Inputs so extreme that the arithmetic fails (overflow, a domain error)
-    raise ParameterError, as does a non-finite coefficient.
+    law: a registered name. The contact force is the S -> 0+ limit of the law,
+    used frozen for every S <= 0 (SPEC.md section 6). For a tabulated law
+    ("young-laplace"), `table` is a (2, N) array: gaps (m, ascending, first 0)
+    and forces (N). Inputs so extreme that the arithmetic fails (overflow, a
+    domain error) raise ParameterError, as does a non-finite coefficient.
     """
+    entry = LAWS[code(law)]
     try:
-        code, c, f_contact, table = _prepare(law, V, R, theta, gamma, table)
+        c, f_contact = entry.prepare(V, R, theta, gamma, table)
     except ParameterError:
         raise
     except (ArithmeticError, ValueError) as exc:
         raise ParameterError("V/R^3", f"the {law} law cannot be evaluated for V = {V!r} m^3, "
                              f"R = {R!r} m, theta = {theta!r} rad ({exc})",
                              "physical V, R and theta") from None
-    if not (np.all(np.isfinite(c)) and math.isfinite(f_contact)):
+    c = np.asarray(c, dtype=float)
+    if not (c.shape == (N_COEFFS,) and np.all(np.isfinite(c)) and math.isfinite(f_contact)):
         raise ParameterError("V/R^3", f"the {law} law has non-finite coefficients for "
                              f"V = {V!r} m^3, R = {R!r} m, theta = {theta!r} rad",
                              "physical V, R and theta")
-    return code, c, f_contact, table
-
-
-def _prepare(law, V, R, theta, gamma, table):
-    code = LAW_CODES[law]
-    v = V / R ** 3
-    c = np.zeros(N_COEFFS)
-    empty = np.zeros((2, 2))
-    if code == BAGHERI:
-        f0, a_s, b_s, cc = bagheri_coefficients(v, theta)
-        c[:5] = f0 * gamma * R, rupture_distance(V, R, theta), a_s, cc * b_s * a_s, cc * b_s
-        return code, c, c[0], empty
-    if code == WILLETT_NUMERIC:
-        f1, f2, f3, f4 = willett_coefficients(v, theta)
-        if not (f4 < 0 or (f4 == 0 and f3 > 0)):
-            raise ParameterError("V", "Willett fit has no finite contact limit here",
-                                 "the fit's domain, V/R^3 <= 0.1")
-        c[:] = 2 * math.pi * R * gamma, math.sqrt(V / R), f1, f2, f3, f4
-        return code, c, c[0] * math.exp(f1), empty
-    if code == WILLETT_ANALYTIC:
-        c[:2] = 2 * math.pi * R * gamma * math.cos(theta), math.sqrt(V / R)
-        return code, c, c[0], empty
-    if code == RABINOVICH:
-        c[:4] = 2 * math.pi * R * gamma, 2 * V / (math.pi * R), R, theta
-        # S -> 0+: dsp -> sqrt(V / (2 pi R)) so S/(2 dsp) -> 0, and the filling
-        # angle tends to (2V / (pi R^3))^(1/4), not to 0 as YADE's S == 0 branch has it
-        fill0 = (2 * V / (math.pi * R ** 3)) ** 0.25
-        return code, c, c[0] * (math.cos(theta) + math.sin(fill0) * math.sin(theta + fill0)), empty
-    table = np.ascontiguousarray(table, dtype=float)
-    if table.ndim != 2 or table.shape[0] != 2 or table.shape[1] < 2 or table[0, 0] != 0:
-        raise ParameterError("table", "not a (2, N) gap/force table starting at S = 0",
-                             "shape (2, N >= 2), table[0, 0] == 0")
-    return code, c, float(table[1, 0]), table
+    table = (np.ascontiguousarray(table, dtype=float) if entry.tabulated else np.zeros((2, 2)))
+    return code(law), c, float(f_contact), table
 
 
 def force(S, law, V, R, theta, gamma, table=None):
     """Force (N) of law `law` at gap S (m) with the contact value for S <= 0."""
-    code, c, f_contact, tab = prepare(law, V, R, theta, gamma, table)
+    code_, c, f_contact, tab = prepare(law, V, R, theta, gamma, table)
     S = np.asarray(S, dtype=float)
     sep = S > 0
     with np.errstate(divide="ignore", invalid="ignore"):
-        out = np.where(sep, separated_kernel(np.where(sep, S, 1.0), code, c, tab), f_contact)
+        out = np.where(sep, separated_kernel(np.where(sep, S, 1.0), code_, c, tab), f_contact)
     return out[()] if out.ndim == 0 else out
 
 

@@ -41,120 +41,30 @@ LAMBDA_STAR = brentq(_lambda_equation, 1.0, 4.0, xtol=1e-15, rtol=4 * np.finfo(f
 # v* / (w0 d): the minimum over lambda > 0 of 2 cosh(lambda/2) / lambda
 SPEED_COEFF = 2.0 * math.cosh(0.5 * LAMBDA_STAR) / LAMBDA_STAR
 
-# finite differences of the Young-Laplace force: step and the accepted
-# disagreement of two Richardson estimates
-_FD_STEP = 1e-3    # relative to the rupture distance
-_FD_RTOL = 1e-7
-
-
-def _richardson(f, S, h):
-    """Central difference of f at S with steps h, h/2, Richardson-extrapolated (error h^4)."""
-    v = f(np.concatenate([S + h, S - h, S + h / 2, S - h / 2])).reshape(4, -1)
-    return (4 * (v[2] - v[3]) / h - (v[0] - v[1]) / (2 * h)) / 3
-
-
-def _forward(f, S, h):
-    """Five-point forward difference of f at S with step h (error h^4)."""
-    v = f(np.concatenate([S + k * h for k in range(5)])).reshape(5, -1)
-    return (-25 * v[0] + 48 * v[1] - 36 * v[2] + 16 * v[3] - 3 * v[4]) / (12 * h)
-
-
-def _young_laplace_slope(S, V, R, theta, gamma):
-    """dF/dS (N/m) of young_laplace.force_curve by checked finite differences.
-
-    Step h = 1e-3 S_r. Central, Richardson-extrapolated differences; within
-    2h of S = 0 (force_curve has no S < 0) five-point forward ones. Each
-    estimate must agree with the same one at step h/4 to _FD_RTOL, else the
-    step is divided by 4 again (near the fold, where dF/dS diverges like
-    (S_r - S)^(-1/2)), at most 6 times (then NumericalError).
-    """
-    import young_laplace
-    S_fold = float(young_laplace.rupture_distance(V, R, theta))
-    out = np.full(S.shape, np.nan)
-
-    def f(x):
-        return young_laplace.force_curve(x, V, R, theta, gamma)
-
-    h0 = _FD_STEP * S_fold
-    near0 = S < 2 * h0
-    todo = np.flatnonzero(~near0 & (S < S_fold))
-    h = np.minimum(h0, 0.25 * (S_fold - S))
-    for _ in range(7):
-        if not todo.size:
-            break
-        s, hh = S[todo], h[todo]
-        coarse, fine = _richardson(f, s, hh), _richardson(f, s, hh / 4)
-        good = np.abs(coarse - fine) <= _FD_RTOL * np.abs(fine)
-        out[todo[good]] = fine[good]
-        todo = todo[~good]
-        h[todo] /= 4
-    first = np.flatnonzero(near0)
-    if first.size:
-        s = S[first]
-        coarse, fine = _forward(f, s, 0.5 * h0), _forward(f, s, 0.125 * h0)
-        good = np.abs(coarse - fine) <= _FD_RTOL * np.abs(fine)
-        out[first[good]] = fine[good]
-        todo = np.concatenate([todo, first[~good]])
-    if todo.size:
-        raise NumericalError(f"Young-Laplace slope at S = {S[todo[0]]:.6g} m did not converge "
-                             f"(S_r = {S_fold:.6g} m)")
-    return out
-
-
 def force_slope(S, law, V, R, theta, gamma, table=None):
     """F'(S) = dF_c/dS (N/m) of capillary law `law` at gaps S > 0 (m).
 
-    law: a key of capillary.LAW_CODES; V (m^3), R (m), theta (rad), gamma
-    (N/m) as in capillary.py. Closed-form derivatives of the coded laws for
-    bagheri, willett-numeric, willett-analytic and rabinovich (valid for any
-    S > 0; rupture is the caller's business). For young-laplace the slope is
-    that of young_laplace.force_curve (not of the piecewise-linear `table`,
-    which is accepted for a uniform signature and otherwise unused), by
-    Richardson-extrapolated central differences with a step of 1e-3 S_r,
-    checked against steps four times smaller (NumericalError if they differ
-    by more than 1e-7); NaN beyond the Young-Laplace rupture distance.
+    law: a registered name (capillary.LAWS); V (m^3), R (m), theta (rad), gamma
+    (N/m) as in capillary.py. The law's own slope (capillary.Law.slope): closed-form
+    derivatives of the closed-form laws, valid for any S > 0 (rupture is the
+    caller's business); for young-laplace that of young_laplace.force_curve by
+    checked finite differences (young_laplace.force_slope; `table` is accepted
+    for a uniform signature), NaN beyond the Young-Laplace rupture distance.
+    An unknown law is a ParameterError.
     """
     capillary._check_physical(V, R, theta, gamma)
-    if law not in capillary.LAW_CODES:
-        raise ParameterError("law", f"unknown capillary law {law!r}",
-                             ", ".join(capillary.LAW_CODES))
+    entry = capillary.law(law)
     S = np.asarray(S, dtype=float)
     if not np.all(np.isfinite(S)) or np.any(S <= 0):
         raise ParameterError("S", "has entries <= 0 or non-finite (the capillary force is "
                              "frozen at contact: no slope there)", "finite, > 0 m")
     if law == "bagheri":
         capillary.check_bagheri_domain(V, R, theta)
-    if law == "young-laplace":
-        out = _young_laplace_slope(np.atleast_1d(S), V, R, theta, gamma).reshape(S.shape)
-        return out[()] if out.ndim == 0 else out
-    code, c, _, _ = capillary.prepare(law, V, R, theta, gamma, table)
-    if code == capillary.BAGHERI:
-        # F = F0 (1 + a s) / (1 + B s + C s^2), s = S/S_r; c = F0, S_r, a, B, C
-        s = S / c[1]
-        den = 1.0 + c[3] * s + c[4] * s * s
-        num = c[2] * den - (1.0 + c[2] * s) * (c[3] + 2.0 * c[4] * s)
-        out = c[0] / c[1] * num / (den * den)
-    elif code == capillary.WILLETT_NUMERIC:
-        # F = c0 exp(f1 - f2 exp(f3 l + f4 l^2)), l = ln(S / (2 sqrt(V/R)))
-        ls = np.log((S / 2.0) / c[1])
-        inner = c[3] * np.exp(c[4] * ls + c[5] * ls * ls)
-        out = -capillary.separated_kernel(S, code, c, None) * inner * (c[4] + 2 * c[5] * ls) / S
-    elif code == capillary.WILLETT_ANALYTIC:
-        # F = c0 / (1 + 2.1 s + 10 s^2), s = S / (2 sqrt(V/R))
-        sp = (S / 2.0) / c[1]
-        den = 1.0 + 2.1 * sp + 10.0 * sp * sp
-        out = -c[0] * (2.1 + 20.0 * sp) / (2.0 * c[1] * den * den)
+    if entry.tabulated and table is None:
+        c = np.zeros(capillary.N_COEFFS)
     else:
-        # Rabinovich, as coded: F = c0 cos(t) / (1 + S/u) + c0 sin(f) sin(t + f), with
-        # r = sqrt(S^2 + c1), u = c1 / (r + S), f = sqrt(u / R); then du/dS = -u/r and
-        # df/dS = -f / (2 r)
-        r = np.sqrt(S * S + c[1])
-        u = c[1] / (r + S)
-        fill = np.sqrt(u / c[2])
-        g = 1.0 + S / u
-        out = (-c[0] * math.cos(c[3]) * (r + S) / (u * r * g * g)
-               - c[0] * np.sin(c[3] + 2.0 * fill) * fill / (2.0 * r))
-    out = np.asarray(out, dtype=float)
+        _, c, _, table = capillary.prepare(law, V, R, theta, gamma, table)
+    out = np.asarray(entry.slope(S, c, table, V, R, theta, gamma), dtype=float)
     return out[()] if out.ndim == 0 else out
 
 

@@ -69,24 +69,36 @@ def _check(v, rho, m_eff):
             raise ParameterError(name, f"got {value!r}", f"finite, > 0 {unit}")
 
 
+def impact(accel, released, t_max=50.0):
+    """A dimensionless two-body impact: x'' = accel(x, x'), x(0) = 0, x'(0) = 1, until
+    released(t, x, x') falls through zero (the contact force has returned to zero).
+
+    The one collision integrator of the project (DOP853, rtol 1e-12): every
+    restitution coefficient (this module's, YADE's Hertz-Mindlin damping, the
+    unclipped force) is the exit speed of such an impact. Returns (duration,
+    exit velocity) in the units of the impact; RuntimeError if it lasts > t_max.
+    """
+    def rhs(_, y):
+        return [y[1], accel(max(y[0], 0.0), y[1])]
+
+    def end(t, y):
+        return released(t, y[0], y[1])
+    end.terminal, end.direction = True, -1
+    sol = solve_ivp(rhs, (0.0, t_max), [0.0, 1.0], method="DOP853", events=end,
+                    rtol=1e-12, atol=1e-14, first_step=1e-8)
+    if not sol.t_events[0].size:
+        raise RuntimeError(f"collision did not end within {t_max:g} Hertz time units")
+    return sol.t_events[0][0], sol.y_events[0][0][1]
+
+
 def _collide(a):
     """Dimensionless impact x'' = -(x^(3/2) + 1.5 a sqrt(x) x'), x(0) = 0, x'(0) = 1.
 
     Returns (duration, exit velocity) at the moment the clipped force returns
     to zero (x + 1.5 a x' = 0); for a = 0 that is the moment x returns to 0.
     """
-    def rhs(_, y):
-        x = max(y[0], 0.0)
-        return [y[1], -math.sqrt(x) * (x + 1.5 * a * y[1])]
-
-    def force_zero(_, y):
-        return y[0] + 1.5 * a * y[1]
-    force_zero.terminal, force_zero.direction = True, -1
-    sol = solve_ivp(rhs, (0.0, 50.0), [0.0, 1.0], method="DOP853", events=force_zero,
-                    rtol=1e-12, atol=1e-14, first_step=1e-8)
-    if not sol.t_events[0].size:
-        raise RuntimeError("collision did not end within 50 Hertz time units")
-    return sol.t_events[0][0], sol.y_events[0][0][1]
+    return impact(lambda x, xd: -math.sqrt(x) * (x + 1.5 * a * xd),
+                  lambda _t, x, xd: x + 1.5 * a * xd)
 
 
 def restitution(A, v, rho, m_eff):
@@ -130,3 +142,41 @@ def contact_time(v, rho, m_eff):
     """
     _check(v, rho, m_eff)
     return HERTZ_TIME_COEFF * (m_eff * m_eff / (rho * rho * v)) ** 0.2
+
+
+# --- YADE's Hertz-Mindlin damping (Law2_ScGeom_MindlinPhys_Mindlin), for comparison -------
+
+def mindlin_restitution(betan):
+    """Restitution of YADE's Law2_ScGeom_MindlinPhys_Mindlin with damping ratio betan.
+
+    Ip2_FrictMat_FrictMat_MindlinPhys(betan=b) makes the normal force
+    max(0, kno xi^1.5 + c_n xi_dot) with c_n = 2 b sqrt(m_bar k_n) and the tangent
+    stiffness k_n = 1.5 kno xi^(1/2), i.e. a damping ~ xi^(1/4). In Hertz units
+    the impact is u'' = -max(0, u^1.5 + 2 sqrt(1.5) b u^(1/4) u') whatever the
+    speed, mass or stiffness: the restitution depends on b only. Integrated
+    until the clipped force vanishes (then the spheres fly apart freely).
+    (Ip2's `en` sets betan by Thornton et al. 2013, eq. B6, to give about en.)
+    """
+    if not (math.isfinite(betan) and betan >= 0):
+        raise ParameterError("betan", f"got {betan!r}", "finite, >= 0")
+    if betan == 0:
+        return 1.0
+    c = 2.0 * math.sqrt(1.5) * betan
+    # the clipped force vanishes during restitution once u^(5/4) + c u' = 0
+    return float(-impact(lambda u, ud: -max(0.0, u ** 1.5 + c * u ** 0.25 * ud),
+                         lambda _t, u, ud: max(u, 0.0) ** 1.25 + c * ud if ud < 0 else 1.0,
+                         t_max=100.0)[1])
+
+
+def mindlin_betan(e):
+    """The betan to give Ip2_FrictMat_FrictMat_MindlinPhys for restitution e (0 < e <= 1)."""
+    if not (0 < e <= 1):
+        raise ParameterError("e", f"got {e!r}", "0 < e <= 1")
+    if e >= 1:
+        return 0.0
+    hi = 1.0
+    while mindlin_restitution(hi) > e:
+        hi *= 2.0
+        if hi > 1e6:
+            raise ParameterError("e", f"restitution {e!r} is not reachable", "0 < e <= 1")
+    return brentq(lambda b: mindlin_restitution(b) - e, 0.0, hi, xtol=1e-15, rtol=1e-13)

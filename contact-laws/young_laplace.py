@@ -55,9 +55,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
-from errors import ParameterError
+from errors import NumericalError, ParameterError
 
-__all__ = ["BridgeSolution", "NoBridgeSolution", "bridge", "force_curve", "rupture_distance"]
+__all__ = ["BridgeSolution", "NoBridgeSolution", "bridge", "force_curve", "force_slope",
+           "rupture_distance"]
 
 
 class NoBridgeSolution(ValueError):
@@ -415,3 +416,63 @@ def rupture_distance(V, R, theta):
     """
     V, R, theta = _check_material(V, R, theta)
     return _branch(V / R ** 3, theta).s_max * R
+
+
+# finite differences of the Young-Laplace force: step and the accepted
+# disagreement of two Richardson estimates
+_FD_STEP = 1e-3    # relative to the rupture distance
+_FD_RTOL = 1e-7
+
+
+def _richardson(f, S, h):
+    """Central difference of f at S with steps h, h/2, Richardson-extrapolated (error h^4)."""
+    v = f(np.concatenate([S + h, S - h, S + h / 2, S - h / 2])).reshape(4, -1)
+    return (4 * (v[2] - v[3]) / h - (v[0] - v[1]) / (2 * h)) / 3
+
+
+def _forward(f, S, h):
+    """Five-point forward difference of f at S with step h (error h^4)."""
+    v = f(np.concatenate([S + k * h for k in range(5)])).reshape(5, -1)
+    return (-25 * v[0] + 48 * v[1] - 36 * v[2] + 16 * v[3] - 3 * v[4]) / (12 * h)
+
+
+def force_slope(S, V, R, theta, gamma):
+    """dF/dS (N/m) of young_laplace.force_curve by checked finite differences.
+
+    Step h = 1e-3 S_r. Central, Richardson-extrapolated differences; within
+    2h of S = 0 (force_curve has no S < 0) five-point forward ones. Each
+    estimate must agree with the same one at step h/4 to _FD_RTOL, else the
+    step is divided by 4 again (near the fold, where dF/dS diverges like
+    (S_r - S)^(-1/2)), at most 6 times (then NumericalError).
+    """
+    S = np.asarray(S, dtype=float)
+    S_fold = float(rupture_distance(V, R, theta))
+    out = np.full(S.shape, np.nan)
+
+    def f(x):
+        return force_curve(x, V, R, theta, gamma)
+
+    h0 = _FD_STEP * S_fold
+    near0 = S < 2 * h0
+    todo = np.flatnonzero(~near0 & (S < S_fold))
+    h = np.minimum(h0, 0.25 * (S_fold - S))
+    for _ in range(7):
+        if not todo.size:
+            break
+        s, hh = S[todo], h[todo]
+        coarse, fine = _richardson(f, s, hh), _richardson(f, s, hh / 4)
+        good = np.abs(coarse - fine) <= _FD_RTOL * np.abs(fine)
+        out[todo[good]] = fine[good]
+        todo = todo[~good]
+        h[todo] /= 4
+    first = np.flatnonzero(near0)
+    if first.size:
+        s = S[first]
+        coarse, fine = _forward(f, s, 0.5 * h0), _forward(f, s, 0.125 * h0)
+        good = np.abs(coarse - fine) <= _FD_RTOL * np.abs(fine)
+        out[first[good]] = fine[good]
+        todo = np.concatenate([todo, first[~good]])
+    if todo.size:
+        raise NumericalError(f"Young-Laplace slope at S = {S[todo[0]]:.6g} m did not converge "
+                             f"(S_r = {S_fold:.6g} m)")
+    return out

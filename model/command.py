@@ -1,5 +1,5 @@
 """The main() of every chain entry point (yade-scripts/chain.py, native_chain.py,
-fast-engine/fast_chain.py): parse, derive, check the run directory, run, exit status.
+fast_engine/fast_chain.py): parse, derive, check the run directory, run, exit status.
 
 Exit status: 0 done, 1 the environment failed (e.g. the disk), 2 bad input
 (one line `error: <option>: <what> (valid: ...)` on stderr, nothing
@@ -11,9 +11,7 @@ import sys
 import warnings
 from pathlib import Path
 
-import options
-import outcome
-import parameters
+from . import engines, options, outcome, parameters
 from errors import ParameterError
 
 
@@ -58,18 +56,18 @@ def drawer(output):
     `draw`; matplotlib is loaded only then)."""
     if not output.picture:
         return None
-    from picture import final_picture
+    from .picture import final_picture
     return final_picture
 
 
-def main(argv, prog, description, engine, start, parse=options.parse_args, prepare=None):
+def main(argv, prog, description, starts, prepare=None):
     """Run one chain from the command line `argv`; returns the exit status (or None
     when the run goes on in YADE's GUI).
 
-    parse(argv, prog, description) -> (ChainParams, OutputOptions);
-    prepare(params, derived, output) -> anything the engine needs, may raise
-    ParameterError; start(params, derived, output, out, prepared) runs the
-    chain and returns the exit status.
+    starts: {engine name: start} of the engines this command runs (model/engines.py;
+    with several, their selector option picks one); start(params, derived, output,
+    out, prepared) runs the chain and returns the exit status. prepare(params,
+    derived, output, engine) -> anything the engine needs, may raise ParameterError.
     """
     handle_signals()
     try:
@@ -79,12 +77,14 @@ def main(argv, prog, description, engine, start, parse=options.parse_args, prepa
               "directory)", file=sys.stderr)
         return 2
     try:
-        params, output = parse(argv, prog, description)
+        family = [engines.engine(name) for name in starts]
+        params, output, engine = options.parse_args(argv, prog, description, family=family)
+        start = starts[engine.name]
         derived = parameters.derive(params)
         parameters.check_work(params, derived, output.max_work)
-        out = Path(output.out) if output.out else outcome.default_out(params, engine)
+        out = Path(output.out) if output.out else outcome.default_out(params, engine.name)
         parameters.check_writable(out)
-        prepared = prepare(params, derived, output) if prepare is not None else None
+        prepared = prepare(params, derived, output, engine) if prepare is not None else None
     except ParameterError as exc:
         options.fail(exc)
         return 2

@@ -7,12 +7,14 @@ parameters back into options. Values are validated by parameters.py.
 import argparse
 import dataclasses
 import os
+import re
 import sys
 
-import batch_table
+import capillary
+from . import batch_table
 from errors import ParameterError
-from parameters import (CAPILLARY_LAWS, DEFAULT_FRONT_EPS, ChainParams,
-                        OutputOptions, flag, from_mapping)
+from .parameters import (DEFAULT_FRONT_EPS, ChainParams,
+                        OutputOptions, flag, from_mapping, normalized)
 
 # (attribute, metavar/unit, help). The flag is --attribute with '-' for '_'.
 HELP = {
@@ -27,7 +29,7 @@ HELP = {
     "gamma": ("N/M", "surface tension in N/m"),
     "volume": ("M3", "liquid volume of one bridge in m^3"),
     "dissipation": ("S", "dissipative constant A of the viscoelastic Hertz force in s"),
-    "capillary": ("LAW", "capillary force law: " + ", ".join(CAPILLARY_LAWS)),
+    "capillary": ("LAW", lambda: "capillary force law: " + ", ".join(capillary.names())),
     "rupture": ("MODEL", "rupture distance: willett (Willett 2000 eq. 15), lian (Lian 1993) or "
                 "young-laplace (largest gap with a Young-Laplace solution); alpha is relative to it"),
     "reform_bridges": (None, "re-form a broken bridge when its spheres touch again "
@@ -69,10 +71,19 @@ HELP = {
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse that reports a mistake as one line and exits with status 2."""
+    """argparse that reports a mistake as the one-line ParameterError of every command,
+    naming the option when argparse names one."""
 
     def error(self, message):
-        raise ParameterError("command line", message, "see --help")
+        m = re.fullmatch(r"argument ([^:]+): (.*)", message, re.S)
+        if m is None:
+            raise ParameterError("command line", message, "see --help")
+        option, problem = m.group(1).split("/")[-1], m.group(2)
+        choice = re.fullmatch(r"invalid choice: (.*) \(choose from (.*)\)", problem, re.S)
+        if choice:
+            raise ParameterError(option, f"invalid choice {choice.group(1)}",
+                                 choice.group(2).replace("'", ""))
+        raise ParameterError(option, problem, "see --help")
 
 
 def build_parser(prog, description):
@@ -81,6 +92,7 @@ def build_parser(prog, description):
     defaults = {**ChainParams().to_dict(), **dataclasses.asdict(OutputOptions())}
     defaults["front_eps"] = ",".join(f"{e:g}" for e in DEFAULT_FRONT_EPS)
     for name, (metavar, text) in HELP.items():
+        text = text() if callable(text) else text  # the law registry as it is now
         if metavar is None:
             parser.add_argument(flag(name), dest=name, action="store_true", help=text)
         else:
@@ -110,18 +122,37 @@ def _glue_negative_values(argv):
     return out
 
 
-def parse_args(argv, prog, description, environ=os.environ):
-    """(ChainParams, OutputOptions) from a command line.
+def parse_args(argv, prog, description, environ=os.environ, family=None):
+    """(ChainParams, OutputOptions) from a command line, or with `family` (the
+    model/engines.py Engines of one command) (ChainParams, OutputOptions, Engine).
 
-    Values come from, in increasing priority: the defaults, the row of a
-    yade-batch table named by $YADE_BATCH ('file:line'), the command line.
+    Values come from, in increasing priority: the defaults (the engine's, then
+    the model's), the row of a yade-batch table named by $YADE_BATCH
+    ('file:line'), the command line. The engine is the one of `family` whose
+    selector option (e.g. --contact) the command line gives, or the first; a
+    value it cannot run is refused (Engine.check).
     """
-    args = vars(build_parser(prog, description).parse_args(_glue_negative_values(argv)))
-    mapping = batch_table.table_row(environ["YADE_BATCH"]) if environ.get("YADE_BATCH") else {}
+    parser = build_parser(prog, description)
+    selector = None
+    if family and family[0].selector:
+        selector = family[0].selector[0]
+        choices = {e.selector[1]: e for e in family}
+        parser.add_argument(selector, dest="_selector", metavar="NAME", default=None,
+                            choices=list(choices),
+                            help="engine: " + "; ".join(f"{v} ({e.name}: {e.about})"
+                                                         for v, e in choices.items())
+                            + f" (default: {family[0].selector[1]})")
+    args = vars(parser.parse_args(_glue_negative_values(argv)))
+    engine = None
+    if family:
+        engine = choices[args.pop("_selector") or family[0].selector[1]] if selector else family[0]
+    row = batch_table.table_row(environ["YADE_BATCH"]) if environ.get("YADE_BATCH") else {}
+    mapping = normalized(row)
     for name, value in args.items():
         if value is not None and value is not False:
-            mapping[name] = value
-    return from_mapping(mapping)
+            mapping[name] = value  # the command line wins over the table row
+    params, output = from_mapping(mapping, engine)
+    return (params, output) if family is None else (params, output, engine)
 
 
 def fail(exc, stream=sys.stderr):

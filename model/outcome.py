@@ -9,11 +9,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-import fragments
+from . import fragments
 import front_linear
 import layout
-import parameters
-import rundir
+from . import parameters
+from . import rundir
 
 # Fields that differ between two runs of the same inputs on the same code.
 NONDETERMINISTIC_FIELDS = ("wall_time_s", "created", "versions", "files", "summary_sha256")

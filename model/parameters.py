@@ -18,11 +18,10 @@ import numpy as np
 
 import capillary
 import hertz
-import rundir
+from . import rundir
 from errors import ExtrapolationWarning, ParameterError
 
-CAPILLARY_LAWS = tuple(capillary.LAW_CODES)
-RUPTURE_MODELS = ("willett", "lian", "young-laplace")
+RUPTURE_MODELS = capillary.RUPTURE_MODELS
 FRONT_CRITERIA = ("two-sided", "paper-literal")
 POSITIONS = ("absolute", "displacements")
 END_RULES = ("paper", "settled")
@@ -34,7 +33,6 @@ DEFAULT_FRONT_EPS = (1e-16, 1e-12, 1e-8, 1e-4, 1e-2)
 SPACING_BITS = 24
 DT_FRACTION = 50        # default dt = t_c / 50 (SPEC.md section 10)
 DT_LIMIT_FRACTION = 10  # refuse dt > t_c / 10: a collision would take < 10 steps
-OVERLAP_LIMIT = 0.2     # a run stops with an error once an overlap exceeds 0.2 R
 N_MAX = 1 << 20
 INT_MAX = 1 << 62       # bound of every other integer option (numpy's int64 holds it)
 ALPHA_RTOL = 1e-6       # the effective alpha must be this close to the requested one
@@ -127,7 +125,7 @@ _VALID = {
     "gamma": "finite, > 0 N/m",
     "volume": "finite, > 0 m^3",
     "dissipation": "finite, >= 0 s",
-    "capillary": ", ".join(CAPILLARY_LAWS),
+    "capillary": lambda: ", ".join(capillary.names()),  # the registry as it is now
     "rupture": ", ".join(RUPTURE_MODELS),
     "front_eps": "numbers in (0, 1)",
     "front_criterion": ", ".join(FRONT_CRITERIA),
@@ -146,7 +144,8 @@ _VALID = {
 
 
 def _valid(name):
-    return _VALID.get(name, "see --help")
+    valid = _VALID.get(name, "see --help")
+    return valid() if callable(valid) else valid
 
 
 def _require(ok, name, problem):
@@ -214,7 +213,7 @@ def validate(p):
     _require(math.isfinite(p.poisson) and -1 < p.poisson < 0.5, "poisson", f"got {p.poisson!r}")
     _require(math.isfinite(p.theta_deg) and 0 <= p.theta_deg < 90, "theta_deg",
              f"got {p.theta_deg!r}")
-    _require(p.capillary in CAPILLARY_LAWS, "capillary", f"unknown law {p.capillary!r}")
+    _require(p.capillary in capillary.names(), "capillary", f"unknown law {p.capillary!r}")
     _require(p.rupture in RUPTURE_MODELS, "rupture", f"unknown model {p.rupture!r}")
     _require(p.front_criterion in FRONT_CRITERIA, "front_criterion",
              f"unknown criterion {p.front_criterion!r}")
@@ -299,23 +298,23 @@ def exact_spacing(d, bits=SPACING_BITS):
 
 def rupture_distance(p, theta):
     """S_r (m) of the rupture model of `p` (SPEC.md section 3, or the exact one)."""
-    if p.rupture == "young-laplace":
-        import young_laplace
-        return float(young_laplace.rupture_distance(p.volume, p.radius, theta))
     return float(capillary.rupture_distance(p.volume, p.radius, theta, p.rupture))
 
 
 def capillary_table(p, S_max, points=2001):
-    """(2, points) gap/force table of the Young-Laplace law from 0 to S_max (m)."""
-    return _table(p.volume, p.radius, p.theta_deg, p.gamma, S_max, points).copy()
+    """(2, points) gap/force table of a tabulated law (capillary.table) from 0 to S_max (m),
+    None for a closed-form law."""
+    try:
+        out = _table(p.capillary, p.volume, p.radius, p.theta_deg, p.gamma, S_max, points)
+    except ParameterError as exc:
+        raise ParameterError("--rupture", f"--rupture {p.rupture}: {exc.problem}",
+                             "young-laplace, or lian with --capillary young-laplace") from None
+    return None if out is None else out.copy()
 
 
 @functools.lru_cache(maxsize=64)
-def _table(volume, radius, theta_deg, gamma, S_max, points):
-    import young_laplace
-    S = np.linspace(0.0, S_max, points)
-    return np.vstack([S, young_laplace.force_curve(S, volume, radius, math.radians(theta_deg),
-                                                   gamma)])
+def _table(law, volume, radius, theta_deg, gamma, S_max, points):
+    return capillary.table(law, volume, radius, math.radians(theta_deg), gamma, S_max, points)
 
 
 # what a law or formula calls a parameter -> the option the user gave
@@ -412,13 +411,7 @@ def _derive(p):
     if not p.naive_spacing:
         spacing = exact_spacing(spacing)
     S0 = spacing - 2.0 * R
-    table = None
-    if p.capillary == "young-laplace":
-        table = capillary_table(p, S_r)
-        if not np.all(np.isfinite(table[1])):
-            raise ParameterError("--rupture", f"{p.rupture} puts S_r = {S_r:.5g} m beyond the "
-                                 "largest gap at which a Young-Laplace bridge exists",
-                                 "young-laplace or lian with --capillary young-laplace")
+    table = capillary_table(p, S_r)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExtrapolationWarning)
         law, coeffs, f_contact, table = capillary.prepare(p.capillary, p.volume, R, theta,
@@ -444,15 +437,6 @@ def _derive(p):
                    law=law, coeffs=coeffs, contact_force=float(f_contact), table=table, F0=F0,
                    work=work, potential=potential, u_min=float(u_min), v_ref=v_ref, t_contact=t_c, dt=dt, dt_limit=dt_limit,
                    dt_auto=p.dt is None, extrapolated=extrapolated)
-
-
-def guard_message(step, t, dt, overlap=None):
-    """The error of a run stopped by a numerical guard (overlap in m, None: non-finite)."""
-    what = ("non-finite positions" if overlap is None else
-            f"overlap {overlap:.3g} m > {OVERLAP_LIMIT} R")
-    return (f"step {step}, t = {t:.6g} s: {what}; beyond the small overlaps of Hertz's law: "
-            f"the time step dt = {dt:.4g} s is too large for this impact or the spheres are "
-            "too soft")
 
 
 def initial_positions(p, d):
@@ -485,20 +469,38 @@ def make(**kw):
     return p
 
 
-def from_mapping(mapping):
+def normalized(mapping):
+    """The mapping with every name as its field name ('--theta-deg' -> 'theta_deg');
+    ParameterError for a name given twice under two spellings."""
+    out, given = {}, {}
+    for k, v in mapping.items():
+        key = str(k).strip().lstrip("-").replace("-", "_")
+        if key in given:
+            raise ParameterError(flag(key), f"given twice (as {given[key]!r} and {k!r})",
+                                 "each parameter once")
+        given[key] = k
+        out[key] = v
+    return out
+
+
+def from_mapping(mapping, engine=None):
     """(ChainParams, OutputOptions) from a mapping of names to strings, validated.
 
-    Used for parameter-table rows and sweep grids: values are parsed as data
-    (numbers, names, booleans), never evaluated as Python.
+    Used for command lines, parameter-table rows and sweep grids: values are
+    parsed as data (numbers, names, booleans), never evaluated as Python. A
+    name given twice (theta_deg and --theta-deg) is refused. With `engine` (a
+    model/engines.py Engine) its defaults fill what the mapping does not give,
+    and a value it cannot run is refused (Engine.check).
     """
     out_names = {f.name for f in dataclasses.fields(OutputOptions)}
-    values = {}
-    for k, v in mapping.items():
-        key = k.strip().lstrip("-").replace("-", "_")
-        values[key] = _convert(key, v)
+    values = {key: _convert(key, v) for key, v in normalized(mapping).items()}
+    if engine is not None:
+        values = {**{k: _convert(k, v) for k, v in engine.defaults.items()}, **values}
     o = OutputOptions(**{k: values.pop(k) for k in list(values) if k in out_names})
     p = make(**values)
     validate_output(o)
+    if engine is not None:
+        engine.check(p, o)
     return p, o
 
 

@@ -35,11 +35,11 @@ from pathlib import Path
 import numpy as np
 
 import layout
-import provenance
+from . import chain_rules, provenance
 
 SUMMARY_SCHEMA_VERSION = 2   # 2: summary_sha256 covers summary.json itself
 EVENT_COLUMNS = ("step", "t_s", "kind", "bridge", "eps", "x_left_m", "x_right_m")
-EVENT_KINDS = ("cut", "rupture", "front", "contact_start", "contact_end", "reform")
+EVENT_KINDS = chain_rules.EVENT_KINDS
 FINAL_COLUMNS = ("sphere", "x_m", "v_m_s", "fragment")
 SNAPSHOT_COLUMNS = ("step", "t_s", "sphere", "x_m", "v_m_s")
 DATA_FILES = ("events.csv", "final.csv", "snapshots.csv.gz")

@@ -1,4 +1,4 @@
-"""Check the report page in headless Chromium (report/check.py).
+"""Check the report page in headless Chromium (page_check.py).
 
     /usr/bin/python3 postprocess/check_report.py [--page report/index.html]
         [--screenshot report/screenshot.png] [--timeout 60]
@@ -13,7 +13,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bootstrap: layout.py
 import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
-from report import check  # noqa: E402
+from postprocess import page_check as check  # noqa: E402
 
 
 def main(argv=None):

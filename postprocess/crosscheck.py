@@ -23,11 +23,9 @@ import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 import pandas as pd  # noqa: E402
 
-import grids  # noqa: E402
-import options  # noqa: E402
-import parameters  # noqa: E402
-import rundir  # noqa: E402
-import executors  # noqa: E402
+from sweeps import grids  # noqa: E402
+from model import options, parameters, rundir  # noqa: E402
+from sweeps import executors  # noqa: E402
 from errors import ParameterError  # noqa: E402
 
 DT_FACTORS = (1, 2, 4)

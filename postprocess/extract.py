@@ -21,9 +21,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bootstrap: layout.py
 import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
-import fragments  # noqa: E402
-import options  # noqa: E402
-import rundir  # noqa: E402
+from model import fragments, options, rundir  # noqa: E402
 from errors import ParameterError  # noqa: E402
 
 # Schema versions this module reads, and the event/snapshot column names of each.

@@ -19,10 +19,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bootstrap: layout.py
 import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
-import fits  # noqa: E402
-import grids  # noqa: E402
-import paper_figures as pf  # noqa: E402
-import rundir  # noqa: E402
+from postprocess import fits  # noqa: E402
+from sweeps import grids  # noqa: E402
+from postprocess import paper_figures as pf  # noqa: E402
+from model import rundir  # noqa: E402
 
 
 def _floats(text):

@@ -15,8 +15,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bootstrap: layou
 import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 import front_linear  # noqa: E402
-import options  # noqa: E402
-import parameters  # noqa: E402
+from model import options, parameters  # noqa: E402
 from errors import ParameterError  # noqa: E402
 
 PROG = "postprocess/front_theory.py"

@@ -17,7 +17,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bootstrap: layout.py
 import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
-from report import build  # noqa: E402
+from postprocess.report import build  # noqa: E402
 
 REBUILD = "make report    # = /usr/bin/python3 postprocess/make_report.py --jobs 2"
 REBUILD_TINY = "/usr/bin/python3 postprocess/make_report.py --tiny"

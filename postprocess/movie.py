@@ -17,9 +17,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import animation  # noqa: E402
 
-import picture  # noqa: E402
-import run_history  # noqa: E402
-import rundir  # noqa: E402
+from model import picture  # noqa: E402
+from . import run_history  # noqa: E402
+from model import rundir  # noqa: E402
 
 UM, US = 1e6, 1e6
 DPI = 100   # 1200 x 220 pixels (even, as H.264 wants)

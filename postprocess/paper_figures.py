@@ -16,13 +16,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-import fits  # noqa: E402
-import fragments  # noqa: E402
-import grids  # noqa: E402
-import movie as movie_file  # noqa: E402
-import picture  # noqa: E402
-import run_history  # noqa: E402
-import rundir  # noqa: E402
+from . import fits  # noqa: E402
+from model import fragments  # noqa: E402
+from sweeps import grids  # noqa: E402
+from . import movie as movie_file  # noqa: E402
+from model import picture  # noqa: E402
+from . import run_history  # noqa: E402
+from model import rundir  # noqa: E402
 
 FIGURES = ("fig1b", "fig2", "fig3", "fig4", "fig5", "movie")
 STEMS = {"fig1b": "fig1b_final_configurations", "fig2": "fig2_first_fragment_length",
@@ -343,7 +343,7 @@ def dense_runs(res, n, alphas, dense_root, every, what):
     checked by the parameter hash, and goes through the sweep runner as the
     sweep DENSE_SWEEP under dense_root; complete reruns are reused.
     """
-    import executors  # noqa: E402  (imported late: it pulls in the engines)
+    from sweeps import executors  # noqa: E402  (imported late: it pulls in the engines)
     todo = {}
     for a, row in _need_rows(res, n, alphas, what):
         src = res.run_dir(row)
@@ -393,7 +393,7 @@ def dense_runs(res, n, alphas, dense_root, every, what):
 def input_differences(params, source):
     """'' if ChainParams `params` are the inputs recorded in `source` (summary params),
     fields added to ChainParams since then counting as equal at their defaults."""
-    import parameters  # noqa: E402
+    from model import parameters  # noqa: E402
     defaults = parameters.ChainParams().to_dict()
     have = params.to_dict()
     out = []

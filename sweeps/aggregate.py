@@ -3,9 +3,8 @@ import dataclasses
 from pathlib import Path
 
 import layout
-import parameters
-import rundir
-from grids import RUNS_ROOT
+from model import parameters, rundir
+from .grids import RUNS_ROOT
 
 
 SUMMARY_COLUMNS = ("alpha", "S0", "S_r", "dt", "steps", "t_end", "ended_by", "n_broken",

@@ -13,11 +13,11 @@ import time
 from collections import Counter
 from pathlib import Path
 
-import command
+from model import command
 import layout
-import rundir
-from engines import make_tasks, run_task, where
-from grids import RUNS_ROOT
+from model import rundir
+from sweeps.runners import make_tasks, run_task, where
+from sweeps.grids import RUNS_ROOT
 
 DASK_RETRIES = 2
 
@@ -146,8 +146,8 @@ def _worker_probe(sweep_dir, token_name, token):
     """Runs on each Dask worker: imports the real task code (both engines' modules),
     says where it is, and whether it reads the token file the client just wrote into
     the sweep directory (i.e. shares the filesystem)."""
-    import batch
-    import engines as task_code
+    from fast_engine import batch
+    from sweeps import runners as task_code
     info = dict(where(), root=str(layout.ROOT), code=[batch.__file__, task_code.__file__])
     try:
         os.listdir(sweep_dir)  # revalidate a network filesystem's directory cache

@@ -10,10 +10,8 @@ import re
 from decimal import Decimal, InvalidOperation
 from pathlib import Path
 
-import engines
 import layout
-import parameters
-import rundir
+from model import engines, parameters, rundir
 from errors import ParameterError
 
 RUNS_ROOT = layout.RUNS / "sweeps"
@@ -74,15 +72,17 @@ def build_points(name, engine, axes, fixed, root=RUNS_ROOT):
     """The validated parameters.RunSpec of every point of a sweep, each with its run
     directory root/name/<engine>-n<N>-a<ALPHA>-<hash> (ParameterError names the first
     bad value; dt and tables are checked too, before anything runs). Points that
-    are the same run (e.g. alpha 1.5 and 1.50) are one point."""
+    are the same run (e.g. alpha 1.5 and 1.50) are one point. The engine's
+    defaults fill what the grid does not give; a value it cannot run is refused
+    (model/engines.py), so every point is exactly the run its directory records."""
     check_name(name)
+    record = engines.engine(engine)
     out, seen = [], set()
     for mapping in points(axes, fixed):
         mapping = dict(mapping)
         mapping.setdefault("snapshot_every", SWEEP_SNAPSHOT_EVERY)
         mapping.pop("out", None)
-        p, o = parameters.from_mapping(mapping)
-        p = engines.ENGINES[engine].adapt(p)
+        p, o = parameters.from_mapping(mapping, record)
         run_dir = Path(root) / name / rundir.run_name(p.to_dict(), engine)
         if run_dir in seen:
             continue

@@ -6,12 +6,19 @@ sweep machinery and returns the aggregate table.
 """
 from dataclasses import dataclass, field
 
-import grids
-import parameters
+import capillary
+from . import grids
+from model import parameters
 
 MODEL_ALPHAS = "1.01 1.03 1.05 1.08 1.1 1.12 1.15 1.18 1.2 1.25 1.3 1.4 1.5 1.75 2 2.5 3 3.5 4"
 TINY_ALPHAS = "1.01 1.1 1.15 1.2 1.25 1.5 2 2.5 3"
 NOISE_AMPLITUDES = "1e-18 1e-15 1e-12 1e-9"
+
+
+def closed_form_laws():
+    """The registry's closed-form laws, as a grid (the exact Young-Laplace one has a study
+    of its own); read when the grid is built, so a law registered later is in it."""
+    return " ".join(entry.name for entry in capillary.LAWS if not entry.tabulated)
 # the front velocity in the long-chain limit (postprocess/front_study.py, docs/front-theory.md):
 # t_max reaches past the slowest front of the longest chain; one snapshot at each end only
 FRONT_ALPHAS = "1.01 1.05 1.1 1.15 1.2 1.3 1.5 2 3 4.5"
@@ -24,14 +31,14 @@ FRONT_DT_HALF = repr(parameters.derive(parameters.make()).dt / 2)  # half the de
 class Study:
     name: str
     about: str
-    axes: dict                      # swept options: grid text per option
+    axes: dict                      # swept options: grid text (or a callable giving it)
     fixed: dict = field(default_factory=dict)
     tiny_axes: dict = None          # the CI version (defaults to axes)
     engine: str = "fast"
 
     def grid(self, tiny=False):
         axes = self.tiny_axes if tiny and self.tiny_axes is not None else self.axes
-        return {k: grids.expand(v, k) for k, v in axes.items()}
+        return {k: grids.expand(v() if callable(v) else v, k) for k, v in axes.items()}
 
 
 STUDIES = {s.name: s for s in [
@@ -39,9 +46,8 @@ STUDIES = {s.name: s for s in [
           {"alpha": grids.PAPER_ALPHAS, "n": grids.PAPER_NS},
           tiny_axes={"alpha": TINY_ALPHAS, "n": "16 32"}),
     Study("models", "capillary laws compared at the same alpha (Willett rupture distance)",
-          {"capillary": "bagheri willett-numeric willett-analytic rabinovich",
-           "alpha": MODEL_ALPHAS, "n": "32"},
-          tiny_axes={"capillary": "bagheri willett-numeric willett-analytic rabinovich",
+          {"capillary": closed_form_laws, "alpha": MODEL_ALPHAS, "n": "32"},
+          tiny_axes={"capillary": closed_form_laws,
                      "alpha": "1.05 1.5 2.5", "n": "16"}),
     Study("young-laplace", "the exact Young-Laplace force and rupture distance",
           {"capillary": "young-laplace bagheri", "alpha": MODEL_ALPHAS, "n": "32"},
@@ -91,9 +97,9 @@ STUDIES = {s.name: s for s in [
 
 def ensure(name, tiny=False, jobs=1, progress=False, root=None, results=None):
     """Run the missing points of a study and return its aggregate DataFrame."""
-    import aggregate
-    import executors
-    import grids
+    from . import aggregate
+    from . import executors
+    from . import grids
     study = STUDIES[name]
     sweep_name = f"{name}-tiny" if tiny else name
     kw = {} if root is None else {"root": root}

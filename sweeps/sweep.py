@@ -19,14 +19,12 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bootstrap: layout.py
 import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
-import aggregate  # noqa: E402
-import command  # noqa: E402
-import executors  # noqa: E402
-import grids  # noqa: E402
-import options  # noqa: E402
-import rundir  # noqa: E402
-import studies  # noqa: E402
-from engines import ENGINES  # noqa: E402
+from sweeps import aggregate  # noqa: E402
+from model import command  # noqa: E402
+from sweeps import executors, grids  # noqa: E402
+from model import options, rundir  # noqa: E402
+from sweeps import studies  # noqa: E402
+from model.engines import ENGINES  # noqa: E402
 from errors import ParameterError  # noqa: E402
 
 

@@ -39,7 +39,7 @@ def chain_yade(*args, timeout=600):
 
 
 def fast_chain(*args, timeout=600):
-    return run_cmd([PY, str(ROOT / "fast-engine" / "fast_chain.py"), *map(str, args)], timeout)
+    return run_cmd([PY, str(ROOT / "fast_engine" / "fast_chain.py"), *map(str, args)], timeout)
 
 
 @pytest.fixture(scope="session")

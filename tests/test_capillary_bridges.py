@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import capillary
-import rundir
+from model import rundir
 from conftest import ROOT, fast_chain, run_cmd, yade_json
 
 THETA, V, GAMMA = math.radians(27.5), 1e-19, 0.0728
@@ -74,7 +74,7 @@ def test_force_equals_the_law_in_3d_and_breaks_at_S_r(two, index):
 
 def test_every_law_and_rupture_model_is_covered(two):
     covered = {(c["law"], c["rupture"]) for c in two["pull"]}
-    assert {law for law, _ in covered} == set(capillary.LAW_CODES)
+    assert {law for law, _ in covered} == set(capillary.names())
     assert {r for _, r in covered} == {"willett", "lian", "young-laplace"}
 
 

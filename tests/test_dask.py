@@ -31,10 +31,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-import rundir
-import aggregate
-import executors
-import grids
+from model import rundir
+from sweeps import aggregate, executors, grids
 
 ROOT = Path(__file__).resolve().parents[1]
 PY = "/usr/bin/python3"

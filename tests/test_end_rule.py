@@ -6,8 +6,7 @@ import pytest
 
 import chain_energy
 import hertz
-import parameters
-import rundir
+from model import parameters, rundir
 from conftest import chain_yade, fast_chain
 
 

@@ -3,7 +3,7 @@ import json
 
 import pytest
 
-import extract
+from postprocess import extract
 from conftest import PY, ROOT, fast_chain, chain_yade, run_cmd
 
 FIELDS = ("n", "length", "n_broken", "broken_fraction", "fragment_lengths",

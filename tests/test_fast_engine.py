@@ -6,25 +6,22 @@ import numpy as np
 import pytest
 
 import capillary as cap
-import batch
-import kernel
+from fast_engine import batch, kernel
 import hertz
-import parameters
-import rundir
+from model import parameters, rundir
 from conftest import fast_chain, chain_yade
 from consistency import assert_consistent_summary
-from outcome import deterministic_part
+from model.outcome import deterministic_part
 
 V, R, GAMMA = 1e-19, 1e-6, 0.0728
 
 
-@pytest.mark.parametrize("law", ["bagheri", "willett-numeric", "willett-analytic", "rabinovich",
-                                 "young-laplace"])
+@pytest.mark.parametrize("law", cap.names())
 @pytest.mark.parametrize("theta_deg", [0.0, 27.5, 45.0])
 def test_compiled_capillary_equals_numpy(law, theta_deg):
     theta = math.radians(theta_deg)
     table = None
-    if law == "young-laplace":  # any table exercises the interpolation code
+    if cap.law(law).tabulated:  # any table exercises the interpolation code
         grid = np.linspace(0, 6e-7, 301)
         table = np.vstack([grid, 3e-7 / (1 + (grid / 2e-7) ** 2)])
     code, c, _, tab = cap.prepare(law, V, R, theta, GAMMA, table)

@@ -10,13 +10,9 @@ import pytest
 
 from conftest import PY, ROOT, run_cmd
 
-import fits
-import paper_figures
-import run_history
-import rundir
-import aggregate
-import executors
-import grids
+from postprocess import fits, paper_figures, run_history
+from model import rundir
+from sweeps import aggregate, executors, grids
 
 TINY_ALPHAS = ["1.01", "1.1", "1.15", "1.2", "1.25", "1.5", "2", "2.5", "3"]
 TINY_NS = ["16", "32"]
@@ -133,7 +129,7 @@ def test_state_at_an_instant():
 
 
 def test_dense_rerun_inputs_must_match():
-    import parameters
+    from model import parameters
     p = parameters.ChainParams(n=32, alpha=1.5)
     recorded = p.to_dict()
     assert paper_figures.input_differences(p, recorded) == ""

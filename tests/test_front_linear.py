@@ -24,7 +24,8 @@ R, V, GAMMA, DENSITY = 1e-6, 1e-19, 0.0728, 1050.0
 THETA = math.radians(27.5)
 MASS = 4.0 / 3.0 * math.pi * R ** 3 * DENSITY
 S_R = cap.rupture_distance(V, R, THETA)
-ANALYTIC_LAWS = ("bagheri", "willett-numeric", "willett-analytic", "rabinovich")
+# every registered closed-form law (a new one is tested here with no edit)
+ANALYTIC_LAWS = tuple(entry.name for entry in cap.LAWS if not entry.tabulated)
 GAPS = np.array([0.01, 0.1, 0.3, 0.5, 0.7, 0.9, 0.99]) * S_R
 
 
@@ -147,10 +148,7 @@ def test_slope_equals_complex_step(law):
 
 @pytest.mark.parametrize("law", ANALYTIC_LAWS)
 def test_slope_equals_finite_difference_of_public_force(law):
-    f = {"bagheri": cap.bagheri_force, "willett-numeric": cap.willett_numeric_force,
-         "willett-analytic": cap.willett_analytic_force,
-         "rabinovich": cap.rabinovich_force}[law]
-    fd = _five_point(lambda s: f(s, V, R, THETA, GAMMA), GAPS, 1e-3 * GAPS)
+    fd = _five_point(lambda s: cap.force(s, law, V, R, THETA, GAMMA), GAPS, 1e-3 * GAPS)
     ours = fl.force_slope(GAPS, law, V, R, THETA, GAMMA)
     assert np.max(np.abs(ours / fd - 1)) < 1e-6
     # scalar in, scalar out
@@ -205,9 +203,9 @@ def test_young_laplace_slope_diverges_at_the_fold_like_inverse_sqrt():
     assert k[1] / k[0] == pytest.approx(10.0, rel=0.02)
 
 
-@pytest.mark.parametrize("law", ANALYTIC_LAWS + ("young-laplace",))
+@pytest.mark.parametrize("law", cap.names())
 def test_force_falls_with_gap_everywhere_before_rupture(law):
-    s_r = yl.rupture_distance(V, R, THETA) if law == "young-laplace" else S_R
+    s_r = yl.rupture_distance(V, R, THETA) if cap.law(law).tabulated else S_R
     gaps = np.linspace(0, s_r, 41)[1:-1]
     assert np.all(fl.force_slope(gaps, law, V, R, THETA, GAMMA) < 0)
 

@@ -14,7 +14,7 @@ import pytest
 
 from conftest import PY, ROOT, run_cmd
 
-import front_study as fs
+from postprocess import front_analysis as fs
 
 SCRIPT = str(ROOT / "postprocess" / "front_study.py")
 

@@ -6,15 +6,15 @@ import numpy as np
 import pytest
 
 import front_linear
-import parameters
+from model import parameters
 from conftest import PY, ROOT, chain_yade, fast_chain, run_cmd
 
 THEORY = [PY, str(ROOT / "postprocess" / "front_theory.py")]
 
 
 def _theory(argv):
-    import front_theory
-    import options
+    from postprocess import front_theory
+    from model import options
     p, _ = options.parse_args(argv, "t", "t", environ={})
     d = parameters.derive(p)
     return front_theory.theory(p, d)
@@ -56,7 +56,7 @@ def test_long_chain_front_near_v_star(tmp_path):
 def test_slope_fit_on_a_known_front():
     """A front moving at exactly 3 sites per unit time gives slope 3 d with zero error."""
     import numpy as np
-    from outcome import front_slopes
+    from model.outcome import front_slopes
     nb, d = 20, 2.5e-6
     t = np.arange(nb) / 3.0
     slopes, errors = front_slopes(np.vstack([t, np.full(nb, np.nan)]), d, [1e-8, 1e-2])
@@ -99,10 +99,10 @@ def test_displacements_keep_sub_ulp_motion_and_converge_in_dt(tmp_path):
 
 def test_displacements_uncut_chain_stays_at_rest(tmp_path):
     """With no cut the uniform state is exact in displacements too: nothing moves at all."""
-    import batch
+    from fast_engine import batch
     p = parameters.make(n=20, alpha=1.5, positions="displacements", t_max=1e-7)
     chains, state = batch.pack([parameters.RunSpec("fast", p, parameters.OutputOptions())])
     state.intact[:] = True
-    import kernel
+    from fast_engine import kernel
     kernel.advance(chains, state, batch.buffers(chains), 500)
     assert not state.x.any() and not state.v.any() and state.step[0] == 500

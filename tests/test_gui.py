@@ -24,7 +24,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 CHAIN = ROOT / "yade-scripts" / "chain.py"
-DRIVER = ROOT / "tests" / "yade_checks" / "gui_snapshot.py"
+HARNESS = ROOT / "tests" / "yade_checks" / "gui_run.py"  # chain.py + the driver gui_snapshot.py
 N, ALPHA, SPEED = 16, 1.5, 2.0        # 2 us of simulated time per second: ~1 s of cascade
 SCREEN = "1280x1024x24"
 TIMEOUT = 240
@@ -99,11 +99,11 @@ def gui_run(display, tmp_path_factory):
     gui_out, batch_out = tmp / "gui-run", tmp / "batch-run"
     options = ["--n", str(N), "--alpha", str(ALPHA)]
     env = {**os.environ, "DISPLAY": display, "XDG_RUNTIME_DIR": str(runtime),
-           "LIBGL_ALWAYS_SOFTWARE": "1", "CHAIN_GUI_DRIVER": str(DRIVER),
+           "LIBGL_ALWAYS_SOFTWARE": "1",
            "CHAIN_GUI_SHOTS": str(shots), "CHAIN_GUI_HOLD": "3", "CHAIN_GUI_EXIT": "0",
            "CHAIN_GUI_TIMEOUT": str(TIMEOUT - 60)}
     env.pop("YADE_BATCH", None)
-    proc = subprocess.Popen(["yade", str(CHAIN), *options, "--gui-speed", str(SPEED),
+    proc = subprocess.Popen(["yade", str(HARNESS), *options, "--gui-speed", str(SPEED),
                              "--out", str(gui_out)],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, env=env, cwd=ROOT,

@@ -6,7 +6,7 @@ import pytest
 from scipy.special import gamma as Gamma
 
 import hertz
-import parameters
+from model import parameters
 from conftest import ROOT, yade_json
 
 P = parameters.ChainParams()

@@ -17,10 +17,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import rundir
+from model import rundir
 from conftest import PY, ROOT
 
-FAST = [PY, str(ROOT / "fast-engine" / "fast_chain.py")]
+FAST = [PY, str(ROOT / "fast_engine" / "fast_chain.py")]
 YADE = ["yade", "-n", "-x", str(ROOT / "yade-scripts" / "chain.py")]
 ENGINES = {"fast": FAST, "yade": YADE}
 SWEEP = [PY, str(ROOT / "sweeps" / "sweep.py")]

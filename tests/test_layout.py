@@ -1,6 +1,8 @@
-"""The layers of docs/architecture.md hold: imports point down, sys.path is edited in one place."""
+"""The layers of docs/architecture.md hold: imports point down, tools can follow them,
+sys.path is edited in one place, pyproject.toml declares the same import roots."""
 import ast
 import re
+import tomllib
 
 import layout
 
@@ -9,25 +11,35 @@ def test_every_import_points_down():
     assert layout.violations() == []
 
 
-def test_the_check_can_fail(tmp_path, monkeypatch):
-    """A model module importing an engine module is reported."""
-    fake = tmp_path / "model"
-    fake.mkdir()
-    (fake / "bad.py").write_text("import kernel\n")
-    (tmp_path / "fast-engine").mkdir()
-    (tmp_path / "fast-engine" / "kernel.py").write_text("")
+def _fake_tree(tmp_path, monkeypatch, files):
     for folder in layout.FOLDERS:
-        (tmp_path / folder).mkdir(exist_ok=True)
+        (tmp_path / folder).mkdir()
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
     monkeypatch.setattr(layout, "ROOT", tmp_path)
-    assert layout.violations() == ["model/bad.py imports fast-engine/ (engines layer)"]
 
 
-def test_module_names_are_unique_across_folders():
+def test_the_check_can_fail(tmp_path, monkeypatch):
+    """A model module importing an engine module, and a bare import of a package's module."""
+    _fake_tree(tmp_path, monkeypatch, {"model/bad.py": "from fast_engine import kernel\n",
+                                       "model/rundir.py": "",
+                                       "fast_engine/kernel.py": "",
+                                       "sweeps/grids.py": "import rundir\n"})
+    assert layout.violations() == ["model/bad.py imports fast_engine/ (engines layer)",
+                                   "sweeps/grids.py imports rundir by bare name "
+                                   "(from model import rundir)"]
+
+
+def test_import_names_are_unique():
+    """Every bare module name and every root-level name (packages, root modules) is one file:
+    with one import root per folder, a name seen twice would shadow the other."""
     seen = {}
-    for folder in layout.FOLDERS:
-        for path in (layout.ROOT / folder).glob("*.py"):
-            assert path.stem not in seen, f"{path} and {seen[path.stem]}"
-            seen[path.stem] = path
+    roots = [p for p in layout.ROOT.iterdir() if p.suffix == ".py" or (p / "__init__.py").is_file()]
+    for path in roots + [p for f in layout.BARE for p in (layout.ROOT / f).glob("*.py")]:
+        name = path.stem if path.suffix == ".py" else path.name
+        assert name not in seen, f"{path} and {seen[name]}"
+        seen[name] = path
+    assert set(layout.PACKAGES) <= set(seen)
 
 
 def _edits_sys_path(path):
@@ -52,7 +64,19 @@ def test_only_layout_and_bootstrap_lines_touch_sys_path():
             assert "import layout" in text
 
 
-def test_pythonpath_lists_every_folder_once():
+def test_pythonpath_is_the_root_then_the_bare_folders():
     parts = layout.pythonpath().split(":")
-    assert parts[0] == str(layout.ROOT)
-    assert parts[1:] == [str(layout.ROOT / f) for f in layout.FOLDERS]
+    assert parts == [str(layout.ROOT)] + [str(layout.ROOT / f) for f in layout.BARE]
+
+
+def test_pyproject_declares_the_same_import_roots():
+    """pyright (extraPaths) and pytest (pythonpath) resolve imports from pyproject.toml
+    alone; it must say what layout.py says."""
+    config = tomllib.loads((layout.ROOT / "pyproject.toml").read_text())["tool"]
+    assert config["pyright"]["extraPaths"] == list(layout.BARE)
+    assert config["pytest"]["ini_options"]["pythonpath"] == ["."] + list(layout.BARE)
+
+
+def test_every_package_has_an_init():
+    for folder in layout.PACKAGES:
+        assert (layout.ROOT / folder / "__init__.py").is_file(), folder

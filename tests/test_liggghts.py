@@ -17,8 +17,7 @@ import numpy as np
 import pytest
 
 import capillary
-import parameters
-import rundir
+from model import parameters, rundir
 from conftest import PY, ROOT, run_cmd
 from consistency import assert_consistent_summary
 

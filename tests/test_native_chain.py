@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 import capillary as cap
-import fragments
-import rundir
+from model import fragments, rundir
 from conftest import ROOT, run_cmd, yade_json
 
 SCRIPT = ROOT / "yade-scripts" / "native_chain.py"

@@ -25,10 +25,8 @@ import random
 import numpy as np
 import pytest
 
-import batch
-import kernel
-import parameters
-import rundir
+from fast_engine import batch, kernel
+from model import parameters, rundir
 
 SPECIALS = np.array([0.0, -0.0, 1e16, 1e22, 1.5e-5, 1e-7, 5e-324, 123456789012345678.0,
                      np.inf, -np.inf, np.nan, 2.0 ** 60, 0.1, 1 / 3, 1e-4, 9.999999999999999e15])

@@ -5,9 +5,8 @@ import numpy as np
 import pytest
 
 import capillary
-import batch_table
-import options
-import parameters as P
+from model import batch_table, options
+from model import parameters as P
 from errors import ParameterError
 
 

@@ -14,15 +14,12 @@ No timings here (CI machines are shared).
 """
 import io
 import shutil
-import sys
 
 import numpy as np
 import pytest
 
-import batch
-import kernel
-import parameters
-import rundir
+from fast_engine import batch, kernel
+from model import parameters, rundir
 from conftest import ROOT, chain_yade, fast_chain
 
 
@@ -122,7 +119,7 @@ def test_two_pass_forces_equal_the_passes_one_by_one():
         contact = rng.random(m) < 0.5
         S = np.zeros(m)
         flags = kernel._gaps_and_flags(x, S, intact.view(np.uint8), contact.view(np.uint8),
-                                       m, -two_r, overlap, s_r)
+                                       m, two_r, overlap, s_r)
         bad, breaking, touching, change, stretched, lo, hi = flags
         S_ref = np.zeros(m)
         assert bool(bad) == kernel._gaps(x, S_ref, m, False, 0.0, two_r, overlap)
@@ -167,8 +164,7 @@ def test_fast_equals_plugin_with_quiet_tail(tmp_path, args):
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="no gcc")
 @pytest.mark.parametrize("n", [5, 33, 200])
 def test_simd_reference_ends_in_the_fast_state(tmp_path, n):
-    sys.path.insert(0, str(ROOT / "bench"))
-    import reference
+    from bench import reference
     fn, report = reference.build_simd(tmp_path)
     assert any("vectorized" in line for line in report)
     p = parameters.make(n=n, alpha=2.0)

@@ -8,7 +8,7 @@ velocities read one by one) is kept below as the oracle (ORACLE). For every vari
 run directories written by the three (bench/yade_plugin.py --out: the compiled step with
 bulk reads, with per-sphere reads, and the oracle) are byte-identical, and equal to the
 fast engine's where the fast engine computes the same law with the same functions (the
-laws of bridge_step.COMPILED_LAWS; for willett-numeric and rabinovich numpy's exp, log,
+laws bridge_step.compiles; for willett-numeric and rabinovich numpy's exp, log,
 sin and cos differ from libm's in the last bit, so neither the old nor the new plugin
 equals the fast engine there). No timings here (CI machines are shared).
 """
@@ -17,7 +17,7 @@ import json
 
 import pytest
 
-import rundir
+from model import rundir
 from conftest import ROOT, fast_chain, run_cmd
 
 PLUGIN = ROOT / "bench" / "yade_plugin.py"
@@ -34,7 +34,8 @@ sys.path.insert(0, str(ROOT))
 import layout  # noqa: F401
 import numpy as np
 import yade
-import bridge_engine, chain_energy, hertz, parameters
+import bridge_engine, chain_energy, hertz
+from model import parameters
 
 O = yade.Omega()
 _max_reduce = np.maximum.reduce
@@ -226,7 +227,8 @@ def test_bulk_states_are_yades_bits(tmp_path):
     script = tmp_path / "bulk_states_check.py"
     script.write_text(r'''
 import sys; sys.path.insert(0, sys.argv[1]); import layout  # noqa
-import json, numpy as np, yade, scene, parameters, bridge_engine
+import json, numpy as np, yade, scene, bridge_engine
+from model import parameters
 O = yade.Omega()
 p = parameters.make(n=24, alpha=1.1); d = parameters.derive(p)
 scene.build_chain(p, d, parameters.initial_positions(p, d))

@@ -12,12 +12,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 import capillary as cap
-import kernel
-import parameters as P
-import rundir
+from fast_engine import kernel
+from model import parameters as P
+from model import rundir
 from conftest import PY, ROOT, fast_chain, chain_yade, run_cmd
 from errors import ParameterError
-from outcome import deterministic_part
+from model.outcome import deterministic_part
 
 # (command-line arguments, parameter the error must name)
 BAD_INPUT = [
@@ -103,7 +103,7 @@ def test_overlap_guard(engine, tmp_path):
 
 def test_nonfinite_guard_fast_kernel():
     """NaN positions stop a chain with status NONFINITE and leave the others running."""
-    import batch
+    from fast_engine import batch
     p = P.make(n=6, alpha=2.0)
     chains, state = batch.pack([P.RunSpec("fast", p, P.OutputOptions())] * 2)
     state.x[3] = math.nan
@@ -112,8 +112,8 @@ def test_nonfinite_guard_fast_kernel():
 
 
 def test_time_limit_through_sweep(tmp_path):
-    import executors
-    import grids
+    from sweeps import executors
+    from sweeps import grids
     pts = grids.build_points("tl", "fast", {"alpha": ["2"], "n": ["16"]}, {"t_max": "1e-7"},
                              root=tmp_path)
     rep = executors.run_sweep("tl", pts, progress=False, root=tmp_path)
@@ -183,7 +183,7 @@ def test_kill9_run_then_rerun(engine, tmp_path):
     """kill -9 mid-run leaves no directory that looks whole; a rerun equals a clean run."""
     args = ["--n", "32", "--alpha", "1.5"] if engine == "yade" else ["--n", "512", "--alpha", "3"]
     script = (["yade", "-n", "-x", str(ROOT / "yade-scripts" / "chain.py")] if engine == "yade"
-              else [PY, str(ROOT / "fast-engine" / "fast_chain.py")])
+              else [PY, str(ROOT / "fast_engine" / "fast_chain.py")])
     out = tmp_path / "run"
     for attempt in range(3):
         _kill_at_random(script + args + ["--out", str(out)], (0.5, 2.0), attempt)

@@ -21,7 +21,8 @@ import pytest
 
 from conftest import PY, ROOT, run_cmd
 
-from report import build, check, claims, sources
+from postprocess import page_check as check
+from postprocess.report import build, claims, sources
 
 SCRIPT = str(ROOT / "postprocess" / "make_report.py")
 CHECK = str(ROOT / "postprocess" / "check_report.py")
@@ -206,7 +207,7 @@ def test_summary_is_prose(tiny):
 
 
 def test_restitution_conventions():
-    from report import contact
+    from postprocess.report import contact
     num = contact.numbers()
     assert num["e_paper_A"] == pytest.approx(0.441, abs=1e-3)
     assert num["e_unclipped"] == pytest.approx(0.391, abs=1e-3)

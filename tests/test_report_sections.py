@@ -22,8 +22,8 @@ import pytest
 
 import layout
 
-from report import document, liggghts, sources, yade_laws
-from report.context import Context
+from postprocess.report import document, liggghts, sources, yade_laws
+from postprocess.report.context import Context
 
 HAVE_YADE = shutil.which("yade") is not None
 HAVE_LIGGGHTS = liggghts.available()
@@ -34,7 +34,7 @@ NUMBER_LIST = re.compile(r"[-+0-9.eE ]+")      # a text cell that is a list of n
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
     """{"ctx", "yade-laws", "liggghts", "seconds"}: both sections built in tiny mode."""
-    import paper_figures
+    from postprocess import paper_figures
     base = tmp_path_factory.mktemp("sections")
     ctx = Context(base / "report", base / "runs", base / "results", layout.RESULTS, tiny=True,
                   jobs=2)

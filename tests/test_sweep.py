@@ -7,10 +7,9 @@ import time
 
 import pandas as pd
 
-import grids
-import rundir
-import aggregate
-import executors
+from sweeps import grids
+from model import rundir
+from sweeps import aggregate, executors
 from conftest import PY, ROOT, run_cmd
 
 VOLATILE = ["wall_time_s"]  # legitimately differs between two runs of the same inputs

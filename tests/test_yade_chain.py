@@ -8,7 +8,7 @@ from scipy.integrate import quad
 
 import capillary as cap
 import hertz
-import rundir
+from model import rundir
 from conftest import chain_yade, run_cmd, yade_json, ROOT
 from consistency import assert_consistent_summary
 

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-import parameters as P
+from model import parameters as P
 import young_laplace as yl
 from conftest import fast_chain, chain_yade
 from consistency import assert_consistent_summary

@@ -2,9 +2,8 @@
 
 Every iteration, between ForceResetter and NewtonIntegrator, it reads the
 sphere positions from YADE, evaluates the bridge forces of SPEC.md section 6
-with the laws of contact-laws/ (capillary.separated_kernel,
-hertz.contact_kernel), breaks bridges beyond S_r, detects the front for
-every eps, logs events, applies the net force on each sphere with
+with the laws of contact-laws/, breaks bridges beyond S_r, detects the front
+for every eps, logs events, applies the net force on each sphere with
 O.forces.addF and stops the run (SPEC.md section 7). YADE's NewtonIntegrator
 moves the spheres.
 
@@ -12,36 +11,14 @@ Time semantics (shared with the fast engine): the forces of iteration k are
 evaluated at positions x(t_k), t_k = k dt, with the velocities YADE stores
 then (leapfrog, v at t_k - dt/2).
 
-Performance (bench/README.md has the measurements). A step used to be ~55
-small numpy calls and ~50 Boost.Python calls, so its cost was per call, not
-per sphere. Now its arithmetic is one compiled call (bridge_step.forces:
-gaps, guards, capillary and Hertz forces, ruptures, re-forming, front for
-every eps, contact flags, net forces) that updates the engine's state arrays
-in place; this file only writes the events, in the order it always did, on
-the steps that have some. The positions and velocities of all spheres come
-from one call into YADE (BulkStates: YADE's MPI Subdomain.mpiSendStates,
-sent to this very process) instead of coordsAndDisplacements and one
-state.vel per sphere in contact; where MPI is missing the engine reads them
-that way, and a second compiled call (bridge_step.contact_forces) finishes
-the steps with contacts. What is left is O.forces.addF, once per sphere with
-a nonzero net force (YADE has no bulk call for forces), and PyRunner itself,
-whose cost is halved by keeping the Python thread state of YADE's simulation
-thread alive between calls (monitor.ThreadStateKeeper).
-
-Every value is computed by the same floating-point operations, in the same
-order, as the numpy code this replaced (numba, error_model="numpy", no
-fastmath: tests/test_plugin_speed_paths.py keeps that code as the oracle),
-so the run directories are byte-identical to it and to the fast engine's.
-The laws that need exp, log, sin or cos (willett-numeric, rabinovich) keep
-numpy for the capillary force, as before: numpy's SIMD functions round
-differently from libm's, which the fast engine uses, so for those two the
-plugin never equalled the fast engine in the last bit
-(bridge_step.COMPILED_LAWS).
-
-Startup, before the first step: importing numba with this module ~0.2-0.3 s;
-building the engine ~0.35 s (starting MPI ~0.25 s, loading the compiled
-functions from numba's cache, fast-engine/kernel.py's directory, ~0.1 s),
-or ~5 s the first time, when numba compiles them.
+The step's arithmetic is one compiled call (bridge_step.forces), the same
+operations as the fast engine's, so both write byte-identical run
+directories. Positions and velocities of all spheres come in one call into
+YADE (BulkStates: YADE's MPI Subdomain.mpiSendStates, sent to this very
+process), checked against state.pos/state.vel at step 0; where MPI is missing
+the engine reads them one by one. Forces go through O.forces.addF, once per
+sphere with a nonzero net force: YADE has no bulk force call. Costs:
+bench/README.md.
 """
 import math
 import operator
@@ -54,8 +31,7 @@ import yade._utils
 
 import bridge_step as bs
 import capillary
-import chain_energy
-import parameters
+from model import chain_rules
 from monitor import ChainMonitor, quiet, restore
 
 O = yade.Omega()
@@ -64,7 +40,6 @@ _coords = yade._utils.coordsAndDisplacements
 _vel = operator.attrgetter("vel")
 _x_of = operator.itemgetter(0)
 _COMPUTE = object()  # capillary_forces: work out which bridges touch
-_KINDS = ("rupture", "reform", "front", "contact_start", "contact_end")  # bridge_step.E_*
 _STATE_TAG = 177     # the MPI tag of Subdomain.mpiSendStates
 _COMM = []           # this process's own MPI communicator, once made
 _POLLS = 10000       # MPI_Test calls before BulkStates gives up on a read
@@ -164,7 +139,6 @@ class BridgeEngine(ChainMonitor):
         # the law's coefficients as Python floats: the same numbers, cheaper to index
         self._law = (derived.law, tuple(np.asarray(derived.coeffs, float).tolist()), derived.table)
         self._add_force = None       # O.forces.addF, taken at step 0
-        self.settle = params.end == "settled"
         # the state, in the arrays bridge_step works on; the attributes are views of them
         fw = self._fw = np.zeros((bs.F_ROWS + 2 * n_eps, n))
         bw = self._bw = np.zeros((bs.B_ROWS + n_eps, n), dtype=np.uint8)
@@ -182,12 +156,12 @@ class BridgeEngine(ChainMonitor):
         self.front_t[:] = np.nan
         self._S = fw[bs.S_ROW, :nb]
         self._vals = fw[bs.VALS]
-        self._numpy_law = derived.law not in bs.COMPILED_LAWS
+        self._numpy_law = not bs.compiles(derived.law)
         ip = self._ip = np.zeros(bs.I_COUNT, dtype=np.int64)
         ip[[bs.I_LAW, bs.I_EPS, bs.I_EPS_NONNEG, bs.I_REFORM, bs.I_TWO_SIDED,
             bs.I_HAVE_FORCES]] = (derived.law, n_eps, not np.any(self.eps < 0),
                                   bool(params.reform_bridges), self.two_sided, self._numpy_law)
-        self._dt, self._t_max = derived.dt, params.t_max
+        self._dt = derived.dt
         par = self._par = np.zeros(bs.P_COUNT)
         par[[bs.P_TWO_R, bs.P_OVERLAP, bs.P_S_R, bs.P_CONTACT, bs.P_RHO, bs.P_DAMP, bs.P_DT]] = (
             self.two_r, self.overlap_limit, derived.S_r, derived.contact_force, derived.rho,
@@ -245,7 +219,7 @@ class BridgeEngine(ChainMonitor):
             x, v = np.fromiter(coords, float, len(coords)), self._fw[bs.VEL]
         if k == 0:
             cut = np.flatnonzero(~self.intact)
-        if self._numpy_law:  # the capillary force with numpy (bridge_step.COMPILED_LAWS)
+        if self._numpy_law:  # the capillary force with numpy (bridge_step.compiles)
             flags, lo = bs.gaps(x, self._fw, self._par)
             if not flags:
                 S = self._S
@@ -255,7 +229,7 @@ class BridgeEngine(ChainMonitor):
             flags, lo, count = bs.forces(k, x, v, *self._args)
         t = k * self._dt
         if flags & bs.BAD:  # non-finite positions, or an overlap beyond OVERLAP_LIMIT R
-            self.error = parameters.guard_message(k, t, self._dt, -lo if lo == lo else None)
+            self.error = chain_rules.guard_message(k, t, self._dt, -lo if lo == lo else None)
             self._stop(k, "error")
             return
         if k == 0:
@@ -277,20 +251,9 @@ class BridgeEngine(ChainMonitor):
 
         if k % self.snapshot_every == 0:
             self.snapshot(k, t, x, None if bulk is None else v)
-        done = finished = (self.collapsed(self._S) if self._own_collapsed
-                           else not flags & bs.STRETCHED)
-        if finished and self.paper_end_step is None:
-            self.paper_end_step = k
-        if self.settle:  # --end settled: on until no bridge can break (chain_energy)
-            d = self.derived
-            done = self.paper_end_step is not None and chain_energy.settled(
-                chain_energy.mechanical_energy(self._S, self.velocities() if bulk is None else v,
-                                               self.intact, d.mass, d.rho, d.contact_force,
-                                               d.potential, d.S_r),
-                d.work, d.u_min, self.n - 1, parameters.SETTLED_MARGIN)
-        if done or t >= self._t_max:
-            self.end(k, t, np.array(x), ("settled" if self.settle else "collapsed") if done
-                     else "time_limit", None if bulk is None else np.array(v))
+        finished = (self.collapsed(self._S) if self._own_collapsed
+                    else not flags & bs.STRETCHED)
+        self.end_check(k, t, x, self._S, self.intact, finished, None if bulk is None else v)
 
     def _no_bulk(self):
         """Back to coordsAndDisplacements and state.vel (BulkStates did not give YADE's bits)."""
@@ -310,7 +273,8 @@ class BridgeEngine(ChainMonitor):
             else:
                 if kind == bs.E_REFORM:
                     self.n_reformed += 1
-                self.event(k, t, _KINDS[kind], b, x, eps[e] if kind == bs.E_FRONT else None)
+                self.event(k, t, chain_rules.EVENT_KINDS[kind], b, x,
+                           eps[e] if kind == bs.E_FRONT else None)
         if flags & bs.FRONT:
             self._front_done = bool(self._ip[bs.I_FRONT_DONE])
 

@@ -1,33 +1,24 @@
 """The arithmetic of one BridgeEngine step (bridge_engine.py), compiled: one call.
 
-The engine used to do this with ~55 small numpy calls per step; the cost was
-per call, not per sphere. Here the same values come from the same
-floating-point operations in the same order (numba with error_model="numpy",
-no fastmath, so IEEE results as numpy gives them and no FMA contraction),
-through the laws of contact-laws/ as the fast engine compiles them
-(kernel.cap_force, kernel.contact_force), so the plugin's run directories
-stay byte-identical to what it wrote before and to the fast engine's
-(tests/test_plugin_speed_paths.py).
-
-Only the laws written with + - * / (and sqrt) are evaluated here: numpy's
-exp, log, sin and cos are not libm's (numpy has SIMD versions of its own)
-and differ from numba's in the last bit, so for willett-numeric and
-rabinovich the engine keeps numpy for the capillary force (COMPILED_LAWS)
-and passes the forces in (ip[I_HAVE_FORCES]).
-
 `forces` does a whole step: gaps and guards, the capillary force, F(0) at
 step 0, ruptures (time interpolated in the step), re-forming, the intact
 mask, the front for every eps, contact starts and ends, the clipped Hertz
 force of the bridges in contact, and the net force on every sphere. It
 updates the engine's state arrays in place and marks what happened (flags,
-per-bridge marks, which `event_list` turns into rows on the steps that have
-events) so that the engine writes the events in the order it always did. The spheres with a nonzero net force come back
-compacted (ids[:m], fw[VALS][:m]) for O.forces.addF. If the engine reads
-the velocities one by one (no bridge_engine.BulkStates), `forces` stops
-before the Hertz force on the steps with contacts and lists the spheres
-whose velocities it needs; `contact_forces` finishes those steps. Skipping
-bridges in the front test that cannot reach any eps (F = F(0) with no eps <
-0, or reached at every eps) changes no value.
+per-bridge marks) so that `event_list` can give the step's events in the
+order of chain_rules.EVENT_RANK. The spheres with a nonzero net force come
+back compacted (ids[:m], fw[VALS][:m]) for O.forces.addF. Without bulk
+velocities (bridge_engine.BulkStates) `forces` stops before the Hertz force
+on a step with contacts and lists the spheres whose velocities it needs;
+`contact_forces` finishes that step.
+
+The laws and rules are the ones the fast engine compiles (kernel.cap_force,
+kernel.contact_force, kernel.RULES), with the same operations in the same
+order as numpy's (numba, error_model="numpy", no fastmath), so the plugin's
+run directories are byte-identical to the fast engine's. A law whose
+arithmetic is not + - * / and sqrt only (capillary.Law.bitwise False) is
+evaluated by the engine with numpy and passed in (ip[I_HAVE_FORCES]):
+numpy's exp, log, sin and cos differ from libm's in the last bit (`compiles`).
 
 State arrays (bridge b joins spheres b and b+1; n spheres, n - 1 bridges, E eps):
     fw float64 (F_ROWS + 2 E, n): S, S_prev, force, F0, rupture_t (bridges:
@@ -36,7 +27,7 @@ State arrays (bridge b joins spheres b and b+1; n spheres, n - 1 bridges, E eps)
     bw uint8 (B_ROWS + E, n): intact, contact, marks (M_*), reached at every eps
         (bridges), reached (E rows)
     ids int64 (n,): compacted sphere ids
-    ev int64 (rows, 3): event_list's rows (kind E_*, bridge, eps index)
+    ev int64 (rows, 3): event_list's rows (kind, bridge, eps index)
     ip int64 (I_COUNT,): the integers of the run (I_*), and the front's state
     par float64 (P_COUNT,): the scalars of the run (P_*)
 """
@@ -44,14 +35,21 @@ import numba
 import numpy as np
 
 import capillary
-import kernel
+from fast_engine import kernel
+from model import chain_rules
 
 OPTS = kernel.OPTS  # cache=True, error_model="numpy" (the cache directory is kernel's)
 cap_force = kernel.cap_force
 contact_force = kernel.contact_force
+_gap, _guard = kernel._gap, kernel._guard                       # model/chain_rules.py,
+_rupture_time, _deviation = kernel._rupture_time, kernel._deviation  # compiled once
 
-# laws made of + - * / only: compiled here bit for bit as numpy computes them
-COMPILED_LAWS = (capillary.BAGHERI, capillary.WILLETT_ANALYTIC, capillary.TABULATED)
+
+
+def compiles(law):
+    """True if law code `law` is evaluated here: its arithmetic is + - * / and sqrt only
+    (capillary.Law.bitwise, the same bits as numpy) and the kernel compiled it."""
+    return capillary.law(law).bitwise and law in kernel.COMPILED_LAWS
 
 # rows of fw
 S_ROW, S_PREV, FORCE, F0, RUPTURE_T, NET, VALS, VEL = range(8)
@@ -84,23 +82,25 @@ EVENTS = RUPTURE | REFORM | FRONT | CONTACT_CHANGE
 @numba.njit(**OPTS)
 def gaps(x, fw, par):
     """S = x[i+1] - x[i] - 2R into fw[S_ROW]; (BAD or 0, min S), min S nan if a gap
-    is not finite. BAD if a gap is not finite or deeper than the overlap limit."""
+    is not finite. BAD if a gap is not finite or deeper than the overlap limit
+    (chain_rules.guard_violated)."""
     S = fw[S_ROW]
     two_r = par[P_TWO_R]
+    overlap = par[P_OVERLAP]
+    bad = False
     finite = True
     lo = np.inf
     for i in range(S.size - 1):
-        s = x[i + 1] - x[i] - two_r
+        s = _gap(x[i], x[i + 1], two_r)
         S[i] = s
+        bad |= _guard(s, overlap)
         if not abs(s) < np.inf:
             finite = False
         elif s < lo:
             lo = s
     if not finite:
         return BAD, np.nan
-    if -lo > par[P_OVERLAP]:
-        return BAD, lo
-    return 0, lo
+    return (BAD if bad else 0), lo
 
 
 @numba.njit(**OPTS)
@@ -154,11 +154,7 @@ def forces(k, x, v, fw, bw, ids, ip, par, table):
     # rupture: the first step with S > S_r; time interpolated in the step
     for i in range(nb):
         if intact[i] and S[i] > s_r:
-            if k:
-                frac = (s_r - s_prev[i]) / (S[i] - s_prev[i])
-                rupture_t[i] = (k - 1 + frac) * dt
-            else:
-                rupture_t[i] = 0.0
+            rupture_t[i] = _rupture_time(k, dt, s_prev[i], S[i], s_r)
             intact[i] = 0
             marks[i] |= M_RUPTURE
             flags |= RUPTURE
@@ -187,8 +183,7 @@ def forces(k, x, v, fw, bw, ids, ip, par, table):
         for i in range(nb):
             if all_reached[i] or (same_skips and force[i] == f0[i]):
                 continue
-            ratio = force[i] / f0[i]
-            dev = abs(ratio - 1.0) if two_sided else abs(ratio) - 1.0
+            dev = _deviation(force[i], f0[i], two_sided)
             left = 0
             for e in range(n_eps):
                 if dev > thr[e, i]:
@@ -230,8 +225,10 @@ def forces(k, x, v, fw, bw, ids, ip, par, table):
     return flags, lo, _net(fw, ids)
 
 
-# kinds of the rows of event_list
-E_RUPTURE, E_REFORM, E_FRONT, E_CONTACT_START, E_CONTACT_END = range(5)
+# kinds of the rows of event_list (chain_rules.EVENT_KINDS)
+E_RUPTURE, E_REFORM, E_FRONT, E_CONTACT_START, E_CONTACT_END = (
+    chain_rules.RUPTURE, chain_rules.REFORM, chain_rules.FRONT, chain_rules.CONTACT_START,
+    chain_rules.CONTACT_END)
 
 
 @numba.njit(**OPTS)

@@ -48,9 +48,8 @@ detection distance (it would never be dropped otherwise: a real
 interaction survives any distance with neverErase=True), and remembers every
 pair that had a bridge.
 
-The second half of this module builds the paper's chain on these bridges and
-YADE's Hertz-Mindlin contact (`build_mindlin_chain`, `MindlinChainMonitor`,
-`start_chain`: the run directory of chain.py with engine "yade-mindlin").
+The paper's chain on these bridges and YADE's Hertz-Mindlin contact is
+mindlin_chain.py.
 """
 import builtins
 import dataclasses
@@ -66,13 +65,13 @@ import yade._utils
 from yade.wrapper import PyRunner
 
 import capillary
+from model import chain_rules
 from errors import ExtrapolationWarning, ParameterError
-from monitor import ChainMonitor, ThreadStateKeeper, quiet, restore
+from monitor import ThreadStateKeeper, quiet, restore
 
 O = yade.Omega()
 
-LAWS = tuple(capillary.LAW_CODES)
-RUPTURES = ("willett", "lian", "young-laplace")
+RUPTURES = capillary.RUPTURE_MODELS
 EVENT_KINDS = ("formed", "ruptured", "contact_start", "contact_end")
 # names on() also accepts
 ALIASES = {"form": "formed", "formation": "formed", "reform": "formed", "rupture": "ruptured",
@@ -152,8 +151,8 @@ def _check_number(name, value, valid, ok):
 class CapillaryBridges:
     """Capillary bridges between the spheres of the current YADE scene.
 
-    law: one of capillary.LAW_CODES (bagheri, willett-numeric, willett-analytic,
-    rabinovich, young-laplace); rupture: willett, lian or young-laplace;
+    law: a registered law (capillary.LAWS: bagheri, willett-numeric, willett-analytic,
+    rabinovich, young-laplace, ...); rupture: willett, lian or young-laplace;
     volume: m^3, or callable(id1, id2, r1, r2) -> m^3; theta (rad) or
     theta_deg; gamma (N/m). preform_gap (m or None): at the first step, bridge
     every pair closer than this. exclude: pairs (id1, id2) that start broken.
@@ -175,8 +174,7 @@ class CapillaryBridges:
                  theta_deg=None, preform_gap=None, exclude=(), form_at_contact=True,
                  reform=False, rebuild_every=0, allow_extrapolation=False, radius=None,
                  table_points=TABLE_POINTS, keep_thread_state=False, label=None):
-        if law not in LAWS:
-            raise ParameterError("law", f"unknown law {law!r}", ", ".join(LAWS))
+        capillary.code(law)  # ParameterError for a law that is not registered
         if rupture not in RUPTURES:
             raise ParameterError("rupture", f"unknown rupture model {rupture!r}",
                                  ", ".join(RUPTURES))
@@ -203,7 +201,8 @@ class CapillaryBridges:
         if not (isinstance(table_points, int) and table_points >= 2):
             raise ParameterError("table_points", f"got {table_points!r}", "integer >= 2")
         self.law, self.rupture = law, rupture
-        self.code = capillary.LAW_CODES[law]
+        self.code = capillary.code(law)
+        self._tabulated = capillary.law(law).tabulated
         self.preform_gap, self.form_at_contact, self.reform = preform_gap, bool(form_at_contact), \
             bool(reform)
         self.rebuild_every, self.allow_extrapolation = rebuild_every, bool(allow_extrapolation)
@@ -368,21 +367,8 @@ class CapillaryBridges:
                                      "1e-6 <= V/R_eff^3 <= 0.1 and theta <= 50 deg")
             capillary.check_bagheri_domain(V, R, self.theta)
         try:
-            if self.rupture == "young-laplace":
-                import young_laplace
-                s_r = float(young_laplace.rupture_distance(V, R, self.theta))
-            else:
-                s_r = float(capillary.rupture_distance(V, R, self.theta, self.rupture))
-            table = None
-            if self.law == "young-laplace":
-                import young_laplace
-                grid = np.linspace(0.0, s_r, self.table_points)
-                table = np.vstack([grid, young_laplace.force_curve(grid, V, R, self.theta,
-                                                                   self.gamma)])
-                if not np.all(np.isfinite(table[1])):
-                    raise ParameterError("rupture", f"{self.rupture} puts S_r = {s_r:.5g} m "
-                                         "beyond the largest gap of a Young-Laplace bridge"
-                                         + where, "young-laplace or lian with law young-laplace")
+            s_r = float(capillary.rupture_distance(V, R, self.theta, self.rupture))
+            table = capillary.table(self.law, V, R, self.theta, self.gamma, s_r, self.table_points)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ExtrapolationWarning)
                 _, c, f_contact, table = capillary.prepare(self.law, V, R, self.theta,
@@ -700,8 +686,7 @@ class CapillaryBridges:
             self.n_ruptured += 1
             if fns:
                 s_prev, s_r = self.S_prev[i], self.limit[i]
-                frac = (s_r - s_prev) / (S[i] - s_prev) if S[i] > s_prev else 1.0
-                frac = min(max(frac, 0.0), 1.0) if math.isfinite(frac) else 1.0
+                frac = chain_rules.crossing_fraction(s_prev, S[i], s_r)
                 ev = self._event("ruptured", i, P, S, k, now - dt + frac * dt if k else now,
                                  volume=rec.volume)
                 for fn in fns:
@@ -722,7 +707,7 @@ class CapillaryBridges:
                 return np.where(contact, fc, capillary.separated_kernel(
                     np.where(contact, 1.0, S), self.code, c, table))
             Sx = np.where(contact, 1.0, S)
-            if self.code == capillary.TABULATED:
+            if self._tabulated:
                 f = np.empty(S.size)
                 for col in np.unique(self._colsb).tolist():
                     sel = self._colsb == col
@@ -763,306 +748,3 @@ class CapillaryBridges:
         for body, a, b, c in zip(self._id_of_slot.take(bodies).tolist(), nx.take(bodies).tolist(),
                                  ny.take(bodies).tolist(), nz.take(bodies).tolist()):
             add(body, (a, b, c))
-
-
-# =====================================================================================
-# The paper's chain on YADE's Hertz-Mindlin contact (engine "yade-mindlin")
-# =====================================================================================
-
-ENGINE = "yade-mindlin"
-
-
-def mindlin_restitution(betan):
-    """Restitution of YADE's Law2_ScGeom_MindlinPhys_Mindlin with damping ratio betan.
-
-    Ip2_FrictMat_FrictMat_MindlinPhys(betan=b) makes the normal force
-    max(0, kno xi^1.5 + c_n xi_dot) with c_n = 2 b sqrt(m_bar k_n) and the tangent
-    stiffness k_n = 1.5 kno xi^(1/2), i.e. a damping ~ xi^(1/4). In Hertz units
-    the impact is u'' = -max(0, u^1.5 + 2 sqrt(1.5) b u^(1/4) u') whatever the
-    speed, mass or stiffness: the restitution depends on b only. Integrated
-    until the clipped force vanishes (then the spheres fly apart freely).
-    (Ip2's `en` sets betan by Thornton et al. 2013, eq. B6, to give about en.)
-    """
-    from scipy.integrate import solve_ivp
-    if not (math.isfinite(betan) and betan >= 0):
-        raise ParameterError("betan", f"got {betan!r}", "finite, >= 0")
-    if betan == 0:
-        return 1.0
-    c = 2.0 * math.sqrt(1.5) * betan
-
-    def rhs(_, y):
-        u = max(y[0], 0.0)
-        return [y[1], -max(0.0, u ** 1.5 + c * u ** 0.25 * y[1])]
-
-    def released(_, y):            # the clipped force vanishes during restitution
-        u = max(y[0], 0.0)
-        return u ** 1.25 + c * y[1] if y[1] < 0 else 1.0
-    released.terminal, released.direction = True, -1
-    sol = solve_ivp(rhs, (0.0, 100.0), [0.0, 1.0], method="DOP853", events=released,
-                    rtol=1e-12, atol=1e-14, first_step=1e-8)
-    if not sol.t_events[0].size:
-        raise RuntimeError("Mindlin collision did not end within 100 Hertz time units")
-    return float(-sol.y_events[0][0][1])
-
-
-def mindlin_betan(e):
-    """The betan to give Ip2_FrictMat_FrictMat_MindlinPhys for restitution e (0 < e <= 1)."""
-    from scipy.optimize import brentq
-    if not (0 < e <= 1):
-        raise ParameterError("e", f"got {e!r}", "0 < e <= 1")
-    if e >= 1:
-        return 0.0
-    hi = 1.0
-    while mindlin_restitution(hi) > e:
-        hi *= 2.0
-        if hi > 1e6:
-            raise ParameterError("e", f"restitution {e!r} is not reachable", "0 < e <= 1")
-    return brentq(lambda b: mindlin_restitution(b) - e, 0.0, hi, xtol=1e-15, rtol=1e-13)
-
-
-@dataclasses.dataclass(frozen=True)
-class MindlinContact:
-    """How the chain's Hertz-Mindlin contact was set, and why."""
-    betan: float           # Ip2_FrictMat_FrictMat_MindlinPhys.betan
-    e: float               # restitution of YADE's law with it (any speed)
-    v_match: float         # m/s, speed at which e equals the project's restitution
-    e_project: float       # hertz.restitution(A, v_match, rho, m/2)
-    e_project_1ms: float   # the project's restitution at 1 m/s
-    factor: float          # aabbEnlargeFactor = interactionDetectionFactor
-
-    def to_dict(self):
-        return dataclasses.asdict(self)
-
-
-def mindlin_contact(params, derived, v_match=None):
-    """MindlinContact whose restitution equals hertz.restitution(A, v_match) (default
-    derived.v_ref, the speed of one bridge's work turned into kinetic energy)."""
-    import hertz
-    v = float(derived.v_ref if v_match is None else v_match)
-    e_target = float(hertz.restitution(params.dissipation, v, derived.rho, derived.m_eff))
-    e_target = min(e_target, 1.0)
-    betan = mindlin_betan(e_target)
-    e_1 = float(hertz.restitution(params.dissipation, 1.0, derived.rho, derived.m_eff))
-    factor = detection_factor(derived.S_r, params.radius)
-    return MindlinContact(betan=betan, e=mindlin_restitution(betan), v_match=v, e_project=e_target,
-                          e_project_1ms=e_1, factor=factor)
-
-
-def build_mindlin_chain(params, derived, x0, cut=(0,), contact=None, vtk_every=0,
-                        vtk_prefix=None):
-    """Reset YADE and build the paper's chain on YADE's Hertz-Mindlin contact.
-
-    Spheres as scene.add_spheres (ends fixed, x the only free DOF, mass m) at
-    x0 (m); engines ForceResetter, InsertionSortCollider(Bo1_Sphere_Aabb(f)),
-    InteractionLoop(Ig2_Sphere_Sphere_ScGeom(f), Ip2_FrictMat_FrictMat_MindlinPhys(betan),
-    Law2_ScGeom_MindlinPhys_Mindlin(neverErase=True)), the bridges' PyRunner, the
-    monitor's PyRunner, NewtonIntegrator; bridges pre-formed at step 0 for every
-    neighbour pair (gap < S_r) but the `cut` ones (0-based bridges). Returns
-    (bridges, contact) with contact a MindlinContact (mindlin_contact by default).
-    """
-    from yade.wrapper import (Bo1_Sphere_Aabb, FrictMat, Ig2_Sphere_Sphere_ScGeom,
-                              InsertionSortCollider, InteractionLoop,
-                              Ip2_FrictMat_FrictMat_MindlinPhys,
-                              Law2_ScGeom_MindlinPhys_Mindlin)
-    import scene
-    contact = contact or mindlin_contact(params, derived)
-    O.reset()
-    mat = O.materials.append(FrictMat(density=params.density, young=params.young,
-                                      poisson=params.poisson, frictionAngle=0.0))
-    scene.add_spheres(params, derived, x0, mat)
-    bridges = CapillaryBridges(
-        law=params.capillary, rupture=params.rupture, volume=params.volume,
-        theta=derived.theta, gamma=params.gamma, preform_gap=derived.S_r,
-        exclude=[(b, b + 1) for b in cut], form_at_contact=False,
-        reform=params.reform_bridges, allow_extrapolation=params.allow_extrapolation,
-        label="capillaryBridges")  # the monitor keeps the thread state
-    f = contact.factor
-    loop = InteractionLoop([Ig2_Sphere_Sphere_ScGeom(interactionDetectionFactor=f)],
-                           [Ip2_FrictMat_FrictMat_MindlinPhys(betan=contact.betan)],
-                           [Law2_ScGeom_MindlinPhys_Mindlin(neverErase=True)],
-                           label="interactions")
-    scene.set_engines(derived, [InsertionSortCollider([Bo1_Sphere_Aabb(aabbEnlargeFactor=f)]),
-                                loop, bridges.runner()],
-                      vtk_every=vtk_every, vtk_prefix=vtk_prefix)
-    return bridges, contact
-
-
-def chain_event_writer(writer, n, intact=None, rupture_t=None, counts=None):
-    """A bridges.on("*", ...) handler that writes the chain's events.csv rows.
-
-    writer: rundir.RunWriter (its event(step, t, kind, bridge, eps, x_left,
-    x_right)); n spheres with body ids 0..n-1, bridge b + 1 (1-based) joining
-    b and b + 1. The engine's kinds become the run directory's: ruptured ->
-    rupture (interpolated time), formed -> reform (pre-formed bridges are the
-    initial state, not events), contact_start, contact_end. Other pairs are
-    ignored. intact, rupture_t (0-based bridge arrays) and counts (a dict)
-    are updated if given.
-    """
-    def handler(ev):
-        b = ev.id1
-        if ev.id2 != b + 1 or ev.id2 >= n:
-            return
-        if ev.kind == "ruptured":
-            kind = "rupture"
-            if intact is not None:
-                intact[b] = False
-            if rupture_t is not None and not math.isfinite(rupture_t[b]):
-                rupture_t[b] = ev.time
-        elif ev.kind == "formed":
-            if ev.preformed:
-                return
-            kind = "reform"
-            if intact is not None:
-                intact[b] = True
-            if counts is not None:
-                counts["reformed"] = counts.get("reformed", 0) + 1
-        else:
-            kind = ev.kind
-        if writer is not None:
-            writer.event(ev.step, ev.time, kind, b + 1, None, ev.pos1[0], ev.pos2[0])
-    return handler
-
-
-class MindlinChainMonitor(ChainMonitor):
-    """The chain's events, front and end on CapillaryBridges + Hertz-Mindlin.
-
-    As monitor.ChainMonitor (params, derived, writer, snapshot_every,
-    on_finish, cut) plus `bridges`, the chain's CapillaryBridges: its events
-    reach events.csv through chain_event_writer; the front uses the capillary
-    force the engine applied; the run ends as chain.py's (every intact bridge
-    has S <= 0, or t_max).
-    """
-
-    def __init__(self, params, derived, bridges, writer=None, snapshot_every=200,
-                 on_finish=None, cut=(0,)):
-        super().__init__(params, derived, writer, snapshot_every, on_finish, cut)
-        self.bridges = bridges
-        self.intact = np.ones(params.n - 1, dtype=bool)
-        self.intact[list(self.cut)] = False
-        self.counts = {}
-        bridges.on("*", chain_event_writer(writer, params.n, self.intact, self.rupture_t,
-                                           self.counts))
-
-    def chain_forces(self):
-        """Capillary force (N) of every bridge as the engine applied it this step."""
-        id1, id2, force = self.bridges.id1, self.bridges.id2, self.bridges.force
-        f = np.zeros(self.n - 1)
-        if force.size == id1.size and id1.size:
-            sel = (id2 == id1 + 1) & (id2 < self.n)
-            f[id1[sel]] = force[sel]
-        return f
-
-    def capillary_forces(self, S):
-        """The law's force (N) at gaps S (m), intact or not, frozen at contact (as
-        BridgeEngine.capillary_forces: the GUI draws with it)."""
-        d = self.derived
-        S = np.asarray(S, float)
-        state = quiet()
-        try:
-            f = capillary.separated_kernel(np.where(S > 0, S, 1.0), d.law, d.coeffs, d.table)
-        finally:
-            restore(state)
-        return np.where(S > 0, f, d.contact_force)
-
-    def _step(self):
-        self.bridges.check()
-        state = self.gaps_now()
-        if state is None:
-            return
-        k, t, x, S = state
-        if k == 0:
-            self.started = time.perf_counter()
-            self.event(0, 0.0, "cut", np.array(self.cut, dtype=int), x)
-            self.F0 = np.where(self.intact, self.chain_forces(), self.capillary_forces(S))
-        self.n_reformed = self.counts.get("reformed", 0)
-        self.front(k, t, self.chain_forces(), x)
-        self.snapshot(k, t, x)
-        finished = not np.max(S, initial=-math.inf, where=self.intact) > 0
-        if finished or t >= self.params.t_max:
-            self.end(k, t, x, "collapsed" if finished else "time_limit")
-
-    def result(self):
-        return super().result(self.intact)
-
-
-def mindlin_notes(contact, bridges):
-    c = contact
-    return [
-        "yade-mindlin: YADE's Hertz-Mindlin contact (Ip2_FrictMat_FrictMat_MindlinPhys, "
-        "Law2_ScGeom_MindlinPhys_Mindlin(neverErase=True), frictionAngle 0) with the "
-        "project's capillary bridges as a vectorized Python engine "
-        "(yade-scripts/capillary_bridges.py); kno equals the project's rho",
-        f"contact damping: YADE's Hertz-Mindlin damping ~ xi^(1/4), betan = {c.betan:.6g}: "
-        "restitution "
-        f"{c.e:.4f} at every speed, matched to the project's viscoelastic Hertz at "
-        f"v_match = {c.v_match:.4g} m/s (derived.v_ref); the project's is {c.e_project_1ms:.4f} "
-        "at 1 m/s; against a fixed end sphere YADE uses the moving sphere's mass",
-        f"bridges pre-formed at step 0 for every neighbour pair but the cut one; "
-        f"aabbEnlargeFactor = interactionDetectionFactor = {c.factor:.6g}; "
-        f"{bridges.n_ruptured} ruptures, {bridges.n_reformed} re-formed",
-    ]
-
-
-CONTACTS = ("hertz", "yade-mindlin")   # chain.py --contact: the plugin's Hertz, or YADE's
-
-
-def contact_option(argv):
-    """(argv without --contact X / --contact=X, X): chain.py's contact choice, 'hertz'
-    (the plugin, default) or 'yade-mindlin' (this module); ParameterError otherwise."""
-    argv, contact = list(map(str, argv)), "hertz"
-    for i, a in enumerate(argv):
-        if a == "--contact":
-            if i + 1 == len(argv):
-                raise ParameterError("--contact", "needs a value", ", ".join(CONTACTS))
-            contact = argv[i + 1]
-            del argv[i:i + 2]
-            break
-        if a.startswith("--contact="):
-            contact = a.split("=", 1)[1]
-            del argv[i]
-            break
-    if contact not in CONTACTS:
-        raise ParameterError("--contact", f"unknown contact {contact!r}", ", ".join(CONTACTS))
-    return argv, contact
-
-
-def start_chain(params, derived, output, out, prepared=None, watch=None):
-    """chain.py's start() for --contact yade-mindlin: build, run, write; the exit status.
-
-    prepared: what command.main's `prepare` hook returned; a dict
-    {"handlers": [(kind, fn), ...]} adds event handlers (the tests record the
-    events with it), anything else is ignored. watch: as scene.run's (GUI; default
-    YADE's plain 3D view: gui.watch draws bridges as interactions of its own, which this
-    scene, whose interactions are YADE's, cannot have)."""
-    import yade.config
-    import command
-    import outcome
-    import parameters
-    import provenance
-    import rundir
-    import scene
-    contact = mindlin_contact(params, derived)
-    print(command.header(derived, f"YADE Hertz-Mindlin betan = {contact.betan:.6g} (restitution "
-                                  f"{contact.e:.4g} at every speed)"), flush=True)
-    writer = rundir.RunWriter(out)
-    bridges, contact = build_mindlin_chain(
-        params, derived, parameters.initial_positions(params, derived), contact=contact,
-        vtk_every=output.vtk_every,
-        vtk_prefix=writer.vtk_dir / "chain-" if output.vtk_every else None)
-    versions = provenance.versions(yade=yade.config.version)
-    draw = command.drawer(output)
-
-    def finalize(monitor):
-        bridges.check()
-        return outcome.finalize(writer, params, derived, ENGINE, monitor.result(), versions, draw,
-                                notes=mindlin_notes(contact, bridges),
-                                extra={"mindlin": {**contact.to_dict(), **bridges.stats()}})
-
-    monitor = MindlinChainMonitor(params, derived, bridges, writer,
-                                  snapshot_every=output.snapshot_every)
-    if scene.want_gui():   # pausing and resuming in the GUI with a kept thread state crashes
-        monitor.keep_thread_state = False
-    for kind, fn in (prepared.get("handlers", ()) if isinstance(prepared, dict) else ()):
-        bridges.on(kind, fn)
-    return scene.run(monitor, writer, scene.finisher(writer, out, finalize, outcome.describe),
-                     watch=watch)

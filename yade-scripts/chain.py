@@ -8,7 +8,8 @@ n spheres on the x axis joined by liquid bridges, the ends fixed, bridge 1
 cut at t = 0; the fragmentation cascade is simulated until every intact
 bridge has collapsed (SPEC.md). Forces come from contact-laws/ through the
 plugin engine in bridge_engine.py (--contact yade-mindlin: YADE's own
-Hertz-Mindlin contact with capillary_bridges.py, engine "yade-mindlin").
+Hertz-Mindlin contact with capillary_bridges.py, engine "yade-mindlin",
+mindlin_chain.py).
 Exit status: 0 done, 1 output failed, 2 bad input (one line on stderr,
 nothing written), 3 numerical failure.
 """
@@ -23,17 +24,12 @@ import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 import yade.config  # noqa: E402
 
-import command  # noqa: E402
+from model import command  # noqa: E402
 import gui  # noqa: E402
-import outcome  # noqa: E402
-import parameters  # noqa: E402
-import provenance  # noqa: E402
-import rundir  # noqa: E402
+from model import outcome, parameters, provenance, rundir  # noqa: E402
 import scene  # noqa: E402
-import capillary_bridges  # noqa: E402
-import options  # noqa: E402
+import mindlin_chain  # noqa: E402
 from bridge_engine import BridgeEngine  # noqa: E402
-from errors import ParameterError  # noqa: E402
 
 ENGINE = "yade"
 PROG = "yade -n -x yade-scripts/chain.py"
@@ -56,17 +52,10 @@ def start(params, derived, output, out, _prepared=None):
 
 
 def main(argv):
-    try:  # --contact hertz (default: the plugin) | yade-mindlin (YADE's Hertz-Mindlin)
-        argv, contact = capillary_bridges.contact_option(argv)
-    except ParameterError as exc:
-        options.fail(exc)
-        return 2
-    if contact == "yade-mindlin":
-        return command.main(argv, PROG, DESCRIPTION, capillary_bridges.ENGINE,
-                            capillary_bridges.start_chain,
-                            prepare=scene.require_absolute_positions)
-    return command.main(argv, PROG, DESCRIPTION, ENGINE, start,
-                        prepare=scene.require_absolute_positions)
+    """--contact picks the engine (model/engines.py): hertz, the plugin (default), or
+    yade-mindlin, YADE's Hertz-Mindlin with this project's capillary bridges."""
+    return command.main(argv, PROG, DESCRIPTION, {ENGINE: start,
+                                                  mindlin_chain.ENGINE: mindlin_chain.start_chain})
 
 
 if __name__ == "__main__":

@@ -32,8 +32,6 @@ chain.events, chain.final (pandas) and chain.picture() hold the result.
 """
 import builtins
 import math
-import os
-import subprocess
 import sys
 import time
 import traceback
@@ -50,7 +48,7 @@ O = yade.Omega()
 DEFAULT_SPEED = 0.12      # simulated microseconds per wall-clock second
 SLOT = "_chain_gui"       # the builtins name the PyRunner evaluates
 NAME = "chain"            # the builtins name of the session at the prompt
-DRIVER_ENV = "CHAIN_GUI_DRIVER"  # a Python file run once the run has started (tests)
+ON_START = []             # callables(session) run once the run has started (a driver)
 
 # tab10 by fragment id (final.png's colours), its grey replaced by gold: grey means "at rest"
 PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
@@ -251,9 +249,8 @@ class Session:
               f"after the run chain.summary, chain.events, chain.final, chain.picture())",
               flush=True)
         O.run()
-        driver = os.environ.get(DRIVER_ENV)
-        if driver:
-            self._run_driver(driver)
+        for hook in list(ON_START):
+            hook(self)
 
     def _make_bridges(self):
         """One interaction per bridge, drawn by Gl1_NormPhys; no engine ever computes them.
@@ -636,75 +633,14 @@ class Session:
         return True
 
     def screenshot(self, path, what="view", method="x11"):
-        """Save a PNG of the 3D view (what='view', with its overlay) or of the live plot
-        window (what='plot'). method='x11': the window as the X server shows it
-        (ImageMagick's `import -window`; other windows on top of it show too);
-        method='gl', or without `import`: the view from its OpenGL frame buffer
-        (GLViewer.saveSnapshot, no overlay), the plots with savefig. Returns the path."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        widget = self.widget
-        if what == "plot":
-            widget = getattr(getattr(self.figure, "canvas", None), "manager", None)
-            widget = getattr(widget, "window", None)
-        _spin(0.3)
-        if method == "x11" and widget is not None and _which("import"):
-            wid = str(int(widget.winId()))
-            done = subprocess.run(["import", "-window", wid, str(path)], capture_output=True,
-                                  timeout=60)
-            if done.returncode == 0 and path.is_file():
-                return path
-        if what == "plot":
-            return self.save_plot(path)
-        if path.exists():
-            path.unlink()
-        self.view.saveSnapshot(str(path))   # written at the next redraw
-        self.wait(path.is_file, 10)
-        _spin(0.2)
-        return path
+        """Save a PNG of the 3D view or the live plots (gui_capture.screenshot)."""
+        import gui_capture
+        return gui_capture.screenshot(self, path, what, method)
 
     def save_plot(self, path, dpi=100):
-        """The live plots' figure as a PNG (matplotlib savefig).
-
-        yade.plot redraws the figure from its own thread: that thread is stopped while
-        the figure is saved (it ends at its next round, its draw finishes within the
-        wait) and a new one started afterwards."""
-        import _thread
-
-        from yade import plot
-        live = plot.live
-        plot.liveTimeStamp = -1.0   # the running updater returns at its next round
-        _spin(max(0.3, min(plot.liveInterval, 1.0)))
-        try:
-            for attempt in range(3):
-                try:
-                    self.figure.savefig(str(path), dpi=dpi)
-                    return Path(path)
-                except Exception:
-                    if attempt == 2:
-                        raise
-                    _spin(0.2)
-        finally:
-            if live and plot.live:
-                _thread.start_new_thread(plot.liveUpdate, (time.time(),))
-
-    def _run_driver(self, path):
-        """Run the Python file `path` with `chain` (this session) in its globals."""
-        import runpy
-        try:
-            runpy.run_path(str(path), init_globals={NAME: self}, run_name="__chain_gui__")
-        except SystemExit:
-            raise
-        except BaseException:
-            traceback.print_exc()
-            sys.stdout.flush()
-            sys.stderr.flush()
-            os._exit(4)
-
-
-def _which(program):
-    from shutil import which
-    return which(program)
+        """The live plots' figure as a PNG (gui_capture.save_plot)."""
+        import gui_capture
+        return gui_capture.save_plot(self, path, dpi)
 
 
 def watch(engine, params, derived, out_dir, finish, speed=None):

@@ -31,25 +31,20 @@ import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 import numpy as np  # noqa: E402
 
 import capillary  # noqa: E402
-import command  # noqa: E402
-import fragments  # noqa: E402
+from model import chain_rules, command, engines, fragments  # noqa: E402
 import hertz  # noqa: E402
-import options  # noqa: E402
-import outcome  # noqa: E402
-import parameters  # noqa: E402
-import provenance  # noqa: E402
-import rundir  # noqa: E402
+from model import options, outcome, parameters, provenance, rundir  # noqa: E402
 from errors import NumericalError, ParameterError  # noqa: E402
 
 LIGGGHTS = "/usr/bin/liggghts"
 PROG = "/usr/bin/python3 yade-scripts/liggghts_chain.py"
+SCRIPT = "yade-scripts/liggghts_chain.py"
 DESCRIPTION = ("The cascade-crack chain run by LIGGGHTS 3.8.0 (pair gran, model hertz, cohesion "
                "washino/capillary/viscous or easo/capillary/viscous, cgs units) and converted "
                "into a run directory. Options as chain.py; --capillary must be rabinovich and "
                "--rupture lian (what LIGGGHTS does; both are the defaults here), bridges "
                "always re-form (LIGGGHTS's behaviour).")
 MODELS = ("washino", "easo")
-DEFAULT_MODEL = "washino"
 ENGINE_OF = {"washino": "liggghts", "easo": "liggghts-easo"}
 COHESION = {"washino": "washino/capillary/viscous", "easo": "easo/capillary/viscous"}
 CAPILLARY_OF = {"washino": "rabinovich", "easo": "soulie"}  # the law LIGGGHTS applies
@@ -66,8 +61,7 @@ LINES_PER_CHUNK = 200_000     # dumped atom lines per chunk of steps
 SETUP_TIMEOUT = 120.0         # s of wall time for LIGGGHTS to start and answer
 CHUNK_TIMEOUT = 600.0         # s of wall time for one chunk
 EXIT_TIMEOUT = 30.0
-KIND_ORDER = {"cut": 0, "rupture": 1, "reform": 2, "front": 3, "contact_start": 4,
-              "contact_end": 4}
+KIND_ORDER = chain_rules.EVENT_RANK
 
 
 class LiggghtsError(RuntimeError):
@@ -76,73 +70,13 @@ class LiggghtsError(RuntimeError):
 
 # --- input ----------------------------------------------------------------------------------
 
-def split_model(argv):
-    """(model, argv without --liggghts-model); ParameterError for a bad or missing value."""
-    argv = [str(a) for a in argv]
-    model, rest, i = DEFAULT_MODEL, [], 0
-    while i < len(argv):
-        a = argv[i]
-        if a == "--liggghts-model" or a.startswith("--liggghts-model="):
-            if "=" in a:
-                value = a.split("=", 1)[1]
-            elif i + 1 < len(argv) and not argv[i + 1].startswith("--"):
-                value = argv[i + 1]
-                i += 1
-            else:
-                raise ParameterError("--liggghts-model", "needs a value", ", ".join(MODELS))
-            if value not in MODELS:
-                raise ParameterError("--liggghts-model", f"unknown model {value!r}",
-                                     ", ".join(MODELS))
-            model = value
-        else:
-            rest.append(a)
-        i += 1
-    return model, rest
-
-
-def peek_model(argv):
-    """The model named on the command line (the default if none or invalid: parse reports it)."""
-    try:
-        return split_model(argv)[0]
-    except ParameterError:
-        return DEFAULT_MODEL
-
-
-def _given(argv, prefix):
-    return any(a.startswith(prefix) for a in argv)  # argparse accepts prefixes
-
-
 def parse(argv, environ=os.environ):
-    """(ChainParams, OutputOptions, model) for a LIGGGHTS run; ParameterError for bad input.
-
-    As chain.py, with --liggghts-model; --capillary defaults to (and must be)
-    rabinovich, --rupture to (and must be) lian, and reform_bridges is always
-    true: that is what LIGGGHTS does (docs/liggghts.md).
-    """
-    argv = [str(a) for a in argv]
-    if "-h" in argv or "--help" in argv:
-        parser = options.build_parser(PROG, DESCRIPTION)
-        parser.add_argument("--liggghts-model", metavar="MODEL",
-                            help="LIGGGHTS cohesion model: washino (washino/capillary/viscous, "
-                                 "Rabinovich force, default) or easo (easo/capillary/viscous, "
-                                 "Soulie force)")
-        parser.parse_args(argv)  # prints the help and exits 0
-    model, rest = split_model(argv)
-    if not _given(rest, "--cap"):
-        rest = ["--capillary", "rabinovich"] + rest
-    if not _given(rest, "--rup"):
-        rest = ["--rupture", "lian"] + rest
-    params, output = options.parse_args(rest, PROG, DESCRIPTION, environ)
-    if params.capillary != "rabinovich":
-        raise ParameterError("--capillary", f"{params.capillary}: LIGGGHTS applies its own law "
-                             f"(washino: Rabinovich 2005, easo: Soulie 2006)", "rabinovich")
-    if params.rupture != "lian":
-        raise ParameterError("--rupture", f"{params.rupture}: LIGGGHTS forms and breaks bridges "
-                             "at Lian's distance (1 + theta/2) V^(1/3)", "lian")
-    if getattr(params, "positions", "absolute") != "absolute":
-        raise ParameterError("--positions", f"{params.positions}: LIGGGHTS integrates absolute "
-                             "positions", "absolute")
-    return dataclasses.replace(params, reform_bridges=True), output, model
+    """(ChainParams, OutputOptions, model) of a LIGGGHTS command line; ParameterError for
+    bad input. The constraints (LIGGGHTS's own law, Lian's rupture distance, bridges
+    that re-form) are the engine records' (model/engines.py)."""
+    params, output, engine = options.parse_args(argv, PROG, DESCRIPTION, environ,
+                                                family=engines.family(SCRIPT))
+    return params, output, engine.selector[1]
 
 
 # --- the laws as LIGGGHTS 3.8.0 evaluates them (SI) -------------------------------------------
@@ -246,9 +180,6 @@ def bridge_liquid(model, V_cm3, R):
 
 def prepare(params, derived, output, model):
     """The Setup of a run (ParameterError for input LIGGGHTS cannot run)."""
-    if output.vtk_every:
-        raise ParameterError("--vtk-every", "this engine writes no VTK files",
-                             "0 (use the yade engine for ParaView output)")
     if params.poisson < 0:
         raise ParameterError("--poisson", f"{params.poisson!r}: LIGGGHTS requires "
                              "0 <= poissonsRatio <= 0.5", "0 <= nu < 0.5")
@@ -620,7 +551,7 @@ class Converter:
         self.other_pairs = 0
         self.x = self.v = None
         self.end = None  # (step, ended_by)
-        self.settle = getattr(params, "end", "paper") == "settled"
+        self.settle = params.end == "settled"
         self.paper_end_step = None
         self.fragments_paper_end = None
 
@@ -660,13 +591,13 @@ class Converter:
 
     def _guard(self, steps, X, S):
         bad = ~np.all(np.isfinite(X), axis=1)
-        over = np.any(-S > parameters.OVERLAP_LIMIT * self.s.R, axis=1)
+        over = np.any(chain_rules.guard_violated(S, chain_rules.OVERLAP_LIMIT * self.s.R), axis=1)
         rows = np.nonzero(bad | over)[0]
         if rows.size:
             r = rows[0]
             k = int(steps[r])
             overlap = None if bad[r] else float(-S[r].min()) / CM
-            raise NumericalError(parameters.guard_message(k, k * self.s.dt, self.s.dt, overlap))
+            raise NumericalError(chain_rules.guard_message(k, k * self.s.dt, self.s.dt, overlap))
 
     def _first(self, step, x, fa, exists, F, S):
         if step != 0:
@@ -738,10 +669,8 @@ class Converter:
         events = []
         gone = ex[:-1] & ~ex[1:]
         for r, b in zip(*np.nonzero(gone)):
-            s0, s1 = SS[r, b], SS[r + 1, b]
-            frac = (self.s.S_r - s0) / (s1 - s0) if s1 > s0 else 1.0
             k = int(steps[r])
-            tr = (k - 1 + min(max(frac, 0.0), 1.0)) * dt
+            tr = chain_rules.rupture_time(k, dt, SS[r, b], SS[r + 1, b], self.s.S_r)
             events.append((k, tr, "rupture", b, None, X[r]))
             if not math.isfinite(self.rupture_t[b]):
                 self.rupture_t[b] = tr
@@ -756,8 +685,7 @@ class Converter:
         # front: the first step at which the force LIGGGHTS applies leaves F0 by > eps
         if not self.reached.all():
             with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = F / self.F0
-            dev = np.abs(ratio - 1.0) if self.two_sided else np.abs(ratio) - 1.0
+                dev = chain_rules.front_deviation(F, self.F0, self.two_sided)
             for e, eps in enumerate(self.eps):
                 hit = (dev > eps) & ~self.reached[e]
                 cols = np.nonzero(hit.any(axis=0))[0]
@@ -792,13 +720,11 @@ class Converter:
     # -- the end ---------------------------------------------------------------------------
     def result(self, wall):
         k, ended_by = self.end
-        more = {}
-        if "paper_end_step" in {f.name for f in dataclasses.fields(outcome.RunResult)}:
-            more["paper_end_step"] = self.paper_end_step
         return outcome.RunResult(steps=k, t_end=k * self.s.dt, ended_by=ended_by,
                                  intact=self.exists.copy(), x=self.x, v=self.v,
                                  rupture_t=self.rupture_t, front_t=self.front_t,
-                                 n_reformed=self.n_reformed, wall_time_s=wall, **more)
+                                 n_reformed=self.n_reformed, wall_time_s=wall,
+                                 paper_end_step=self.paper_end_step)
 
     def rupture_sequence_velocity(self):
         """m/s: slope of a least-squares line through (first rupture time, bridge midpoint),
@@ -1032,7 +958,7 @@ def start(params, derived, output, out, setup):
                             f"{setup.theta_entered_deg:.6g} deg entered"), flush=True)
     draw = None
     if output.picture:
-        from picture import final_picture as draw
+        from model.picture import final_picture as draw
     t0 = time.perf_counter()
     with rundir.RunWriter(out) as writer:
         work = writer.tmp / "liggghts"
@@ -1057,19 +983,10 @@ def start(params, derived, output, out, setup):
 
 
 def main(argv):
-    argv = [str(a) for a in argv]
-    chosen = {}
-
-    def _parse(args, _prog, _description):
-        params, output, model = parse(args)
-        chosen["model"] = model
-        return params, output
-
-    def _prepare(params, derived, output):
-        return prepare(params, derived, output, chosen["model"])
-
-    return command.main(argv, PROG, DESCRIPTION, ENGINE_OF[peek_model(argv)], start,
-                        parse=_parse, prepare=_prepare)
+    """--liggghts-model picks the engine (model/engines.py): washino or easo."""
+    return command.main([str(a) for a in argv], PROG, DESCRIPTION,
+                        {name: start for name in ENGINE_OF.values()},
+                        prepare=lambda p, d, o, engine: prepare(p, d, o, engine.selector[1]))
 
 
 if __name__ == "__main__":

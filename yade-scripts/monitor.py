@@ -17,9 +17,10 @@ import numpy as np
 import yade
 import yade._utils
 
-import parameters
+import chain_energy
+from model import chain_rules, parameters
 from errors import NumericalError
-from outcome import RunResult
+from model.outcome import RunResult
 
 O = yade.Omega()
 
@@ -111,7 +112,7 @@ class ChainMonitor:
         self.rupture_t = np.full(n - 1, np.nan)
         self.two_sided = params.front_criterion == "two-sided"
         self.two_r = 2.0 * params.radius
-        self.overlap_limit = parameters.OVERLAP_LIMIT * params.radius
+        self.overlap_limit = chain_rules.OVERLAP_LIMIT * params.radius
         self.snapshot_every = snapshot_every
         self.F0 = None
         self.S_prev = None
@@ -123,6 +124,7 @@ class ChainMonitor:
         self.started = None
         self.final_x = self.final_v = None
         self.paper_end_step = None   # first step at which the paper's end rule held
+        self.settle = params.end == "settled"
         # front thresholds: eps where a bridge is not reached yet, +inf where it is
         self._front_thr = np.repeat(self.eps[:, None], n - 1, axis=1)
         self._front_done = False     # == self.reached[-1].all(), updated when it changes
@@ -158,12 +160,12 @@ class ChainMonitor:
         guard stopped the run (non-finite positions, or an overlap beyond OVERLAP_LIMIT R)."""
         coords = yade._utils.coordsAndDisplacements(0)[0]
         x = np.fromiter(coords, float, len(coords))
-        S = x[1:] - x[:-1] - self.two_r
+        S = chain_rules.gap(x[:-1], x[1:], self.two_r)
         # a finite sum means every S is finite; only a non-finite one needs the full test
         finite = math.isfinite(_add_reduce(S)) or bool(np.all(np.isfinite(S)))
         lo = _min_reduce(S) if finite else math.nan
-        if not finite or -lo > self.overlap_limit:
-            self.error = parameters.guard_message(k, t, self.derived.dt, -lo if finite else None)
+        if chain_rules.guard_violated(lo, self.overlap_limit):  # on the deepest gap: any bridge
+            self.error = chain_rules.guard_message(k, t, self.derived.dt, -lo if finite else None)
             self._stop(k, "error")
             return None
         return x, S, lo
@@ -187,10 +189,9 @@ class ChainMonitor:
             return
         state = quiet()
         try:
-            ratio = fcap / self.F0
+            dev = chain_rules.front_deviation(fcap, self.F0, self.two_sided)
         finally:
             restore(state)
-        dev = np.abs(ratio - 1.0) if self.two_sided else np.abs(ratio) - 1.0
         new = dev > self._front_thr  # beyond eps and not reached yet
         if _count(new):
             for e in range(self.eps.size):
@@ -216,6 +217,29 @@ class ChainMonitor:
         if self.writer is not None and k % self.snapshot_every:
             self.writer.snapshot(k, t, x, self.final_v)
         self._stop(k, reason)
+
+    def end_check(self, k, t, x, S, intact, finished, v=None):
+        """End the run at iteration k if its end rule holds (SPEC.md section 7,
+        docs/end-rule.md) or t >= t_max; True if it ended. finished: the paper's rule
+        holds (no intact bridge is stretched); with --end settled the run goes on until
+        chain_energy.settled (no bridge can break any more). S: gaps (m), intact: the
+        bridge states, v: the velocities if the caller has them."""
+        if finished and self.paper_end_step is None:
+            self.paper_end_step = k
+        done = finished
+        if self.settle:
+            d = self.derived
+            if done or self.paper_end_step is not None:
+                v = self.velocities() if v is None else v
+                done = chain_energy.settled(
+                    chain_energy.mechanical_energy(S, v, intact, d.mass, d.rho, d.contact_force,
+                                                   d.potential, d.S_r),
+                    d.work, d.u_min, self.n - 1, parameters.SETTLED_MARGIN)
+        if not (done or t >= self.params.t_max):
+            return False
+        self.end(k, t, np.array(x), ("settled" if self.settle else "collapsed") if done
+                 else "time_limit", None if v is None else np.array(v))
+        return True
 
     def _stop(self, k, reason):
         self.done, self.ended_by, self.steps = True, reason, k

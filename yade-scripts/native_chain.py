@@ -31,18 +31,12 @@ from yade.wrapper import (Bo1_Sphere_Aabb, Ig2_Sphere_Sphere_ScGeom,  # noqa: E4
                           Ip2_ViscElCapMat_ViscElCapMat_ViscElCapPhys,
                           Law2_ScGeom_ViscElCapPhys_Basic, ViscElCapMat)
 
-import batch_table  # noqa: E402
 import capillary  # noqa: E402
-import command  # noqa: E402
-import fragments  # noqa: E402
+from model import chain_rules, command, engines, fragments  # noqa: E402
 import hertz  # noqa: E402
-import options  # noqa: E402
-import outcome  # noqa: E402
-import parameters  # noqa: E402
-import provenance  # noqa: E402
-import rundir  # noqa: E402
+from model import options, outcome, parameters, provenance, rundir  # noqa: E402
 import scene  # noqa: E402
-from errors import NumericalError, ParameterError  # noqa: E402
+from errors import NumericalError  # noqa: E402
 from monitor import ChainMonitor  # noqa: E402
 
 O = yade.Omega()
@@ -55,7 +49,6 @@ DESCRIPTION = ("The cascade-crack chain with YADE's own ViscElCapMat liquid brid
 # project law name -> YADE's ViscElCapMat.CapillarType
 YADE_LAWS = {"willett-numeric": "Willett_numeric", "willett-analytic": "Willett_analytic",
              "rabinovich": "Rabinovich"}
-DEFAULT_LAW = "willett-numeric"
 TOUCH_OVERLAP = 1e-9     # m, overlap at which the initial bridges are created
 ENERGY_MARGIN = 0.5      # stop once E < ENERGY_MARGIN * W
 U_POINTS = 20001         # grid of the capillary potential U(S) on [0, sCrit]
@@ -63,35 +56,13 @@ U_POINTS = 20001         # grid of the capillary potential U(S) on [0, sCrit]
 
 # --- input ----------------------------------------------------------------------------------
 
-def _user_gave_capillary(argv, environ):
-    """True if the command line or the $YADE_BATCH row sets the capillary law."""
-    if any(str(a).startswith("--cap") for a in argv):  # argparse accepts prefixes
-        return True
-    if environ.get("YADE_BATCH"):
-        row = batch_table.table_row(environ["YADE_BATCH"])
-        return any(k.strip().lstrip("-").replace("-", "_") == "capillary" for k in row)
-    return False
-
-
 def parse(argv, environ=os.environ):
-    """(ChainParams, OutputOptions) for a native run; ParameterError for bad input.
-
-    As chain.py, but the capillary law defaults to willett-numeric, only the
-    laws YADE has are accepted, the rupture distance must be willett, and
-    reform_bridges is always true (YADE re-forms bridges at every contact).
-    """
-    argv = list(argv)
-    if not _user_gave_capillary(argv, environ):
-        argv = ["--capillary", DEFAULT_LAW] + argv
-    params, output = options.parse_args(argv, PROG, DESCRIPTION, environ)
-    if params.capillary not in YADE_LAWS:
-        raise ParameterError("--capillary", f"{params.capillary} is not available in YADE's "
-                             "ViscElCapMat", ", ".join(YADE_LAWS))
-    scene.require_absolute_positions(params)
-    if params.rupture != "willett":
-        raise ParameterError("--rupture", f"{params.rupture}: YADE's ViscElCapPhys.sCrit is "
-                             "always Willett 2000 eq. 15", "willett")
-    return dataclasses.replace(params, reform_bridges=True), output
+    """(ChainParams, OutputOptions) of a native command line; ParameterError for bad
+    input. The constraints (YADE's laws, Willett's rupture distance, bridges that
+    re-form, its own end rule) are the engine record's (model/engines.py)."""
+    params, output, _ = options.parse_args(argv, PROG, DESCRIPTION, environ,
+                                           family=[engines.engine(ENGINE)])
+    return params, output
 
 
 @dataclasses.dataclass(frozen=True)
@@ -275,9 +246,7 @@ class NativeMonitor(ChainMonitor):
         # ruptures (YADE erased the interaction at S >= sCrit) and re-formed bridges
         gone = self.exists & ~exists
         for b in gone.nonzero()[0]:
-            dS = S[b] - self.S_prev[b]
-            frac = (self.sCrit - self.S_prev[b]) / dS if dS > 0 else 1.0
-            tr = (k - 1 + min(max(frac, 0.0), 1.0)) * self.derived.dt
+            tr = chain_rules.rupture_time(k, self.derived.dt, self.S_prev[b], S[b], self.sCrit)
             if not math.isfinite(self.rupture_t[b]):
                 self.rupture_t[b] = tr
             self.n_ruptures += 1
@@ -415,9 +384,9 @@ def start(params, derived, output, out, contact):
 
 
 def main(argv):
-    return command.main(argv, PROG, DESCRIPTION, ENGINE, start,
-                        parse=lambda args, _prog, _description: parse(args),
-                        prepare=lambda params, derived, _output: contact_parameters(params, derived))
+    return command.main(argv, PROG, DESCRIPTION, {ENGINE: start},
+                        prepare=lambda params, derived, _output, _engine:
+                        contact_parameters(params, derived))
 
 
 if __name__ == "__main__":

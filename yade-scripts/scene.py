@@ -15,7 +15,7 @@ import yade.runtime
 from yade import utils
 from yade.wrapper import ForceResetter, NewtonIntegrator, PyRunner, VTKRecorder
 
-import command
+from model import command
 from errors import NumericalError, ParameterError
 
 O = yade.Omega()

@@ -7,9 +7,9 @@ import shutil
 import time
 import uuid
 
-import paper_figures
-import provenance  # model/provenance.py
-import rundir
+from .. import paper_figures
+from model import provenance  # model/provenance.py
+from model import rundir
 
 from . import (appendix, claims, contact, engines, liggghts, models, native, numerics, paper,
                theory, yade_laws)
@@ -121,7 +121,7 @@ def _noise(c5, key):
 
 def method_text():
     """The method, stated once: integrator, time step, contact time, initial spacing."""
-    import parameters
+    from model import parameters
     d = parameters.derive(parameters.ChainParams())
     return ("**Method.** Every run integrates the chain with YADE's leapfrog scheme (the YADE "
             "plugin, and the compiled fast engine, which agrees with it bit for bit): forces at "

@@ -7,7 +7,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import hertz
-import parameters
+from model import parameters
 from .document import Figure, Paragraph, Section, Table
 
 PAPER_E, PAPER_V = 0.3, 1.0         # the paper: e = 0.3 at 1 m/s for A = 2.53e-9 s
@@ -19,22 +19,9 @@ def restitution_unclipped(A, v, rho, m_eff):
     force F = −ρ ξ^(3/2) − (3/2) A ρ √ξ ξ' may pull, and the collision ends when ξ returns
     to 0 (not when the clipped force does); same dimensionless form as hertz._collide."""
     import math
-
-    from scipy.integrate import solve_ivp
     a = A / hertz._time_unit(v, rho, m_eff)
-
-    def rhs(_, y):
-        x = max(y[0], 0.0)
-        return [y[1], -math.sqrt(x) * (x + 1.5 * a * y[1])]
-
-    def gap_closed(t, y):
-        return y[0] if t > 1e-6 else 1.0
-    gap_closed.terminal, gap_closed.direction = True, -1
-    sol = solve_ivp(rhs, (0.0, 50.0), [0.0, 1.0], method="DOP853", events=gap_closed,
-                    rtol=1e-12, atol=1e-14, first_step=1e-8)
-    if not sol.t_events[0].size:
-        raise RuntimeError("collision did not end within 50 Hertz time units")
-    return float(-sol.y_events[0][0][1])
+    return float(-hertz.impact(lambda x, xd: -math.sqrt(x) * (x + 1.5 * a * xd),
+                               lambda t, x, _xd: x if t > 1e-6 else 1.0)[1])
 
 
 def restitution_curve(A, rho, m_eff, points=40):
@@ -124,8 +111,8 @@ def build(ctx):
 def outcome_blocks(ctx, num):
     """Claims C1–C4 at n = 32 for the paper's A (study paper) and for the A of e = 0.3
     (sweep report-dissipation, the same α grid)."""
-    import grids
-    import studies
+    from sweeps import grids
+    from sweeps import studies
 
     from . import claims as rc
     paper = ctx.study("paper")

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 
-import rundir
+from model import rundir
 
 
 def log(msg):
@@ -68,8 +68,8 @@ class Context:
         """Data of a study's current grid (studies.ensure runs what is missing)."""
         if name in self._tables:
             return self._tables[name]
-        import grids
-        import studies
+        from sweeps import grids
+        from sweeps import studies
         t0 = time.perf_counter()
         df = studies.ensure(name, tiny=self.tiny, jobs=self.jobs, root=self.root,
                             results=self.results)
@@ -88,9 +88,9 @@ class Context:
         """
         if name in self._tables:
             return self._tables[name]
-        import aggregate
-        import executors
-        import grids
+        from sweeps import aggregate
+        from sweeps import executors
+        from sweeps import grids
         t0 = time.perf_counter()
         full = self.sweep_name(name)
         specs = grids.build_points(full, engine, axes, fixed or {}, root=self.root)

@@ -11,9 +11,9 @@ import numpy as np
 import pandas as pd
 
 from .document import Section, Table
+from .models import closed_form_laws
 
 LAW_CHECK = {"full": ("32", "1.1"), "tiny": ("16", "1.05")}   # (n, alpha) in the models grids
-LAWS = ("bagheri", "willett-numeric", "willett-analytic", "rabinovich")
 
 COLUMNS = [("alpha_requested", "α", "{:g}"), ("fragments_yade", "fragments (YADE plugin)", "{}"),
            ("same_fragments", "same fragments", "{}"), ("n_broken_yade", "broken", "{}"),
@@ -35,7 +35,7 @@ def load(directory):
 def table(df):
     rows = [[fmt.format(r[c]) for c, _, fmt in COLUMNS] for _, r in df.iterrows()]
     return Table([h for _, h, _ in COLUMNS], rows, "YADE plugin (yade-scripts/chain.py) against "
-                 "the fast engine (fast-engine/), same inputs, n = "
+                 "the fast engine (fast_engine/), same inputs, n = "
                  + ", ".join(str(n) for n in sorted(df["n"].unique())))
 
 
@@ -56,12 +56,13 @@ def summary(df):
 def law_check(ctx):
     """(Table, sentence): every law on the YADE plugin against the study 'models' rows."""
     n, alpha = LAW_CHECK["tiny" if ctx.tiny else "full"]
-    yade = ctx.sweep("report-law-check", {"capillary": list(LAWS)},
+    laws = list(closed_form_laws())
+    yade = ctx.sweep("report-law-check", {"capillary": laws},
                      {"n": n, "alpha": alpha}, engine="yade").df
     fast = ctx.study("models").df
     rows, same = [], 0
     cols = [c for c in yade.columns if c.startswith("front_velocity_eps_")]
-    for law in LAWS:
+    for law in laws:
         y = yade[yade["capillary"] == law]
         f = fast[(fast["capillary"] == law) & (fast["n"] == int(n))
                  & np.isclose(fast["alpha_requested"], float(alpha))]
@@ -80,9 +81,9 @@ def law_check(ctx):
                    "front velocity YADE / fast (m/s)"], rows,
                   f"Every capillary law on the YADE plugin against the rows of the study 'models' "
                   f"used in section 2 (n = {n}, α = {alpha})")
-    words = (f"For {same} of {len(LAWS)} capillary laws the YADE plugin reproduces the study's "
+    words = (f"For {same} of {len(laws)} capillary laws the YADE plugin reproduces the study's "
              "fast-engine run exactly.")
-    if same != len(LAWS):
+    if same != len(laws):
         words += " **The others do not: section 2 is suspect for them.**"
     return table, words
 

@@ -18,9 +18,9 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import pandas as pd
 
-import fragments
-import run_history
-import rundir
+from model import fragments
+from .. import run_history
+from model import rundir
 
 from .claims import Q
 from .document import Figure, Items, Paragraph, Section, Table

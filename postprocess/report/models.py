@@ -12,17 +12,14 @@ import matplotlib.ticker
 import numpy as np
 
 import capillary
-import parameters
+from model import parameters
 from . import claims as rc
 from .claims import Q, Test
 from .document import Figure, Items, Section, Table
 
-LAWS = {"bagheri": "Bagheri 2024 (paper's law)", "willett-numeric": "Willett 2000, full fit",
-        "willett-analytic": "Willett 2000, analytic", "rabinovich": "Rabinovich 2005"}
-LAW_COLORS = {"bagheri": "k", "willett-numeric": "tab:blue", "willett-analytic": "tab:orange",
-              "rabinovich": "tab:red", "young-laplace": "tab:green", "bagheri-ylr": "0.5",
-              "lian": "tab:purple", "reform": "tab:brown", "reform-2n": "tab:pink",
-              "bagheri-2n": "tab:gray"}
+# the variants that are not a law of the registry (a law's colour is its record's)
+VARIANT_COLORS = {"bagheri-ylr": "0.5", "lian": "tab:purple", "reform": "tab:brown",
+                  "reform-2n": "tab:pink", "bagheri-2n": "tab:gray"}
 LINESTYLES = {"bagheri-ylr": "--", "reform": "--", "lian": "-."}
 MARKERS = {"bagheri": "o", "bagheri-ylr": "s", "reform": "^", "lian": "v", "young-laplace": "D"}
 NM, NN = 1e9, 1e9
@@ -39,6 +36,18 @@ class Variant:
     study: str
     query: str
     file: str = ""
+
+
+def closed_form_laws():
+    """{name: label} of the registered closed-form laws (the models study's laws)."""
+    return {entry.name: entry.label for entry in capillary.LAWS if not entry.tabulated}
+
+
+def colour(key):
+    """The colour of a law (its registry record) or of a variant; KeyError for neither."""
+    if key in capillary.names():
+        return capillary.law(key).colour
+    return VARIANT_COLORS[key]
 
 
 # --- F(S) curves -------------------------------------------------------------------------------
@@ -70,7 +79,7 @@ def force_curves(points=300):
     S = np.linspace(0.0, sr["willett"], points)
     Sx = np.linspace(0.0, sr["young-laplace"], points)
     out = {"S": S, "exact_S": Sx, "exact": young_laplace.force_curve(Sx, V, R, th, g)}
-    for law in LAWS:
+    for law in closed_form_laws():
         out[law] = capillary.force(S, law, V, R, th, g)
         out[f"{law}@exact"] = capillary.force(Sx, law, V, R, th, g)
     return out
@@ -79,12 +88,12 @@ def force_curves(points=300):
 def fig_forces(ctx, curves, sr):
     """F(S) of every law and the exact solution; right: relative error against it."""
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 4.8))
-    ax.plot(curves["exact_S"] * NM, curves["exact"] * NN, color=LAW_COLORS["young-laplace"],
+    ax.plot(curves["exact_S"] * NM, curves["exact"] * NN, color=colour("young-laplace"),
             lw=4, alpha=0.45, label="exact Young–Laplace")
-    for law, label in LAWS.items():
-        ax.plot(curves["S"] * NM, curves[law] * NN, color=LAW_COLORS[law], label=label)
+    for law, label in closed_form_laws().items():
+        ax.plot(curves["S"] * NM, curves[law] * NN, color=colour(law), label=label)
         err = 100 * (curves[f"{law}@exact"] / curves["exact"] - 1)
-        ax2.plot(curves["exact_S"] * NM, err, color=LAW_COLORS[law], label=label)
+        ax2.plot(curves["exact_S"] * NM, err, color=colour(law), label=label)
     for key, ls, name in (("young-laplace", "-", "exact"), ("willett", "--", "Willett"),
                           ("lian", ":", "Lian")):
         ax.axvline(sr[key] * NM, color="0.35", ls=ls, lw=1, label=f"$S_r$ {name}")
@@ -110,7 +119,7 @@ def force_table(curves, sr):
     exact = curves["exact"]
     rows.append(["exact Young–Laplace", f"{exact[0] * NN:.1f}", f"{exact[-1] * NN:.1f}", "0",
                  "0", "0", "— (no bridge beyond its S_r)"])
-    for law, label in LAWS.items():
+    for law, label in closed_form_laws().items():
         f = curves[f"{law}@exact"]
         rel = np.abs(f / exact - 1)
         away = curves["exact_S"] <= 0.9 * sr["young-laplace"]
@@ -142,7 +151,7 @@ def variants(ctx):
     """The variants compared, each with its data file (running the studies if needed)."""
     data = {s: ctx.study(s) for s in ("models", "young-laplace", "rupture", "reform")}
     n = int(data["models"].df["n"].max())
-    vs = [Variant(k, f"{label}", "models", f"capillary == '{k}'") for k, label in LAWS.items()]
+    vs = [Variant(k, f"{label}", "models", f"capillary == '{k}'") for k, label in closed_form_laws().items()]
     vs += [Variant("young-laplace", "exact Young–Laplace (exact S_r)", "young-laplace",
                    "capillary == 'young-laplace'"),
            Variant("bagheri-ylr", "Bagheri with the exact S_r", "young-laplace",
@@ -165,7 +174,7 @@ def fig_outcomes(ctx, vs, stem, title, eps=rc.FRONT_EPS_DEFAULT):
     col = f"front_velocity_eps_{eps}"
     for v in vs:
         d = variant_rows(ctx, v)
-        kw = dict(color=LAW_COLORS.get(v.key), marker=MARKERS.get(v.key, "o"), ms=4,
+        kw = dict(color=colour(v.key), marker=MARKERS.get(v.key, "o"), ms=4,
                   label=v.label, ls=LINESTYLES.get(v.key, "-"),
                   lw=3.0 if v.key == "bagheri" else 1.4, alpha=0.6 if v.key == "bagheri" else 1)
         axes[0].plot(d["alpha"], d["broken_fraction"], **kw)

@@ -14,10 +14,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import layout
-import parameters
-import picture
-import run_history
-import rundir
+from model import parameters, picture
+from .. import run_history
+from model import rundir
 
 from .document import Figure, Items, Paragraph, Section, Table
 

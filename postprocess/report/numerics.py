@@ -10,8 +10,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-import run_history
-import rundir
+from .. import run_history
+from model import rundir
 
 from . import claims as rc
 from .document import Figure, Items, Section, Table
@@ -438,7 +438,7 @@ def noise_table(dec, longest):
 
 def noise_words(longest, alpha):
     """The answer in one sentence, generated from longest_decided()."""
-    import parameters
+    from model import parameters
     d = parameters.derive(parameters.make(alpha=float(alpha)))
     parts = []
     for a, (n_ok, n_min, _) in sorted(longest.items()):

@@ -10,7 +10,7 @@ import re
 from pathlib import Path
 
 import pandas as pd
-import paper_figures as pf
+from .. import paper_figures as pf
 
 from . import claims as rc
 from . import sources as rs
@@ -198,8 +198,8 @@ END_N = 32
 def end_rule_rows(ctx, paper_df):
     """Data of the settled-rule sweep at n = 32 (the paper's α grid) with, per run, the
     fragments the paper's rule gives (summary.json paper_end) and those of the settled end."""
-    import grids
-    import studies
+    from sweeps import grids
+    from sweeps import studies
     alphas = studies.TINY_ALPHAS if ctx.tiny else grids.PAPER_ALPHAS
     data = ctx.sweep("report-settled", {"alpha": grids.expand(alphas), "n": [str(END_N)]},
                      {"end": "settled"})
@@ -262,7 +262,7 @@ def end_rule_claim(file):
 
 
 def end_rule_blocks(ctx, paper_df):
-    import grids
+    from sweeps import grids
     file, df = end_rule_rows(ctx, paper_df)
     claim = end_rule_claim(file).evaluate(ctx.out)
     v = claim.values

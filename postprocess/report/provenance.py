@@ -13,9 +13,8 @@ import subprocess
 import sys
 
 import layout
-import options
-import parameters
-import provenance  # model/provenance.py
+from model import options, parameters
+from model import provenance  # model/provenance.py
 
 from .document import Code, Paragraph, Section, Table
 

@@ -7,11 +7,12 @@ postprocess/front_study.py): pushed or pulled, the n → ∞ velocity, the finit
 correction, threshold and time step, and what the long-chain limit says about the
 paper's claim C4. The numbers of the two claims tables come from data/theory.csv
 and data/theory-crossover.csv (written here from the run directories by
-front_study.analyse) and go to claims.json as "long_chain".
+front_analysis.analyse) and go to claims.json as "long_chain".
 """
 import math
 
-import front_study as fs
+from .. import front_analysis as fs
+from .. import front_figures as ff
 
 from . import claims as rc
 from .claims import Claim, Q, Test
@@ -403,8 +404,8 @@ def build(ctx):
     files = {k: ctx.write_data(k, df) for k, df in
              (("theory-runs", runs), ("theory", table), ("theory-crossover", cross))}
     profiles, vstars = fs.profiles_of(runs, tables)
-    curve = fs.vstar_curve(alphas=None if not ctx.tiny else [1.01, 1.05, 1.2, 1.5, 2, 3])
-    figs = fs.draw_all(runs, table, cross, crossover, profiles, vstars, curve, ctx.save)
+    curve = ff.vstar_curve(alphas=None if not ctx.tiny else [1.01, 1.05, 1.2, 1.5, 2, 3])
+    figs = ff.draw_all(runs, table, cross, crossover, profiles, vstars, curve, ctx.save)
     n_all = sorted(int(n) for n in runs["n"].unique())
     sec.p("The uniform chain is an unstable equilibrium: linearized about it, every mode "
           "grows, fastest the staggered q = π mode that makes dimers. The cut spreads into it "

@@ -24,10 +24,9 @@ from pathlib import Path
 
 import pandas as pd
 
-import engines
+from model import engines
 import hertz
-import parameters
-import rundir
+from model import parameters, rundir
 
 from . import sources as rs
 from .claims import Q

@@ -2,7 +2,7 @@
 
 usage: yade -n -x bridges_chain.py [chain options, --out DIR required]
 
-Runs capillary_bridges.start_chain through command.main, as chain.py does
+Runs mindlin_chain.start_chain through command.main, as chain.py does
 for --contact yade-mindlin, with one more handler that records every event
 the engine emits; prints the exit status and the recorded events.
 """
@@ -13,8 +13,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(inspect.currentframe().f_code.co_filename).resolve().parent))
 from _common import emit  # noqa: E402
 
-import capillary_bridges  # noqa: E402
-import command  # noqa: E402
+import mindlin_chain  # noqa: E402
+from model import command  # noqa: E402
 
 seen = []
 
@@ -26,6 +26,6 @@ def record(ev):
 
 
 status = command.main(sys.argv[1:], "bridges_chain.py", "yade-mindlin chain (test)",
-                      capillary_bridges.ENGINE, capillary_bridges.start_chain,
+                      {mindlin_chain.ENGINE: mindlin_chain.start_chain},
                       prepare=lambda *_: {"handlers": [("*", record)]})
 emit({"status": status, "events": seen})

@@ -25,8 +25,8 @@ from yade.wrapper import (Bo1_Sphere_Aabb, ForceResetter, FrictMat,  # noqa: E40
 
 import capillary  # noqa: E402
 import young_laplace  # noqa: E402
-from capillary_bridges import (CapillaryBridges, effective_radius, mindlin_betan,  # noqa: E402
-                               mindlin_restitution)
+from capillary_bridges import CapillaryBridges, effective_radius  # noqa: E402
+from hertz import mindlin_betan, mindlin_restitution  # noqa: E402
 from errors import ParameterError  # noqa: E402
 
 O = Omega()

@@ -1,9 +1,9 @@
 """Drive the GUI of a chain run from inside YADE: screenshots and a report, then exit.
 
-Run by gui.watch when $CHAIN_GUI_DRIVER names this file, e.g.
+Run by the harness tests/yade_checks/gui_run.py (a gui.ON_START hook), e.g.
 
-    CHAIN_GUI_DRIVER=tests/yade_checks/gui_snapshot.py CHAIN_GUI_SHOTS=/tmp/shots \\
-        yade yade-scripts/chain.py --n 16 --alpha 1.5 --gui-speed 2 --out /tmp/run
+    CHAIN_GUI_SHOTS=/tmp/shots yade tests/yade_checks/gui_run.py --n 16 --alpha 1.5 \\
+        --gui-speed 2 --out /tmp/run
 
 with `chain` (gui.Session) in its globals. It pauses the run once
 $CHAIN_GUI_HOLD bridges are broken (cut included; default 3), or at the

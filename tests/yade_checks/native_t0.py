@@ -21,7 +21,7 @@ from yade.wrapper import Omega  # noqa: E402
 
 import scene  # noqa: E402
 import native_chain  # noqa: E402
-import parameters  # noqa: E402
+from model import parameters  # noqa: E402
 
 O = Omega()
 n, alpha, law, steps = int(sys.argv[1]), float(sys.argv[2]), sys.argv[3], int(sys.argv[4])

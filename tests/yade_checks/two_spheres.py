@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 from yade.wrapper import Omega  # noqa: E402
 
 import scene  # noqa: E402
-import parameters  # noqa: E402
+from model import parameters  # noqa: E402
 from bridge_engine import BridgeEngine  # noqa: E402
 
 O = Omega()

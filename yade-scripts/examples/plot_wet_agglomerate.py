@@ -4,8 +4,8 @@
 
 Three snapshots of snapshots.npz in 3D (spheres coloured by liquid-bonded
 fragment: the largest fragments in colours, single spheres grey) and the
-bridge statistics of bridges.csv against time. Default output:
-docs/bridges-example.png.
+bridge statistics of bridges.csv against time. Default output: RUN_DIR/picture.png
+(docs/bridges-example.png was made with --out docs/bridges-example.png).
 """
 import argparse
 import sys
@@ -108,10 +108,9 @@ def draw(run, png):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run", help="the example's --out folder")
-    ap.add_argument("--out", default=str(layout.ROOT / "docs" / "bridges-example.png"),
-                    help="PNG to write")
+    ap.add_argument("--out", default=None, help="PNG to write (default: RUN_DIR/picture.png)")
     args = ap.parse_args(argv)
-    print(draw(Path(args.run), Path(args.out)))
+    print(draw(Path(args.run), Path(args.out or Path(args.run) / "picture.png")))
 
 
 if __name__ == "__main__":

@@ -51,7 +51,8 @@ from yade.wrapper import (Bo1_Sphere_Aabb, Bo1_Wall_Aabb, ForceResetter,  # noqa
                           NewtonIntegrator, PyRunner)
 
 import hertz  # noqa: E402
-from capillary_bridges import CapillaryBridges, effective_radius, mindlin_betan  # noqa: E402
+from capillary_bridges import CapillaryBridges, effective_radius  # noqa: E402
+from hertz import mindlin_betan  # noqa: E402
 from errors import ParameterError  # noqa: E402
 
 O = yade.Omega()

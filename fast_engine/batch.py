@@ -11,11 +11,8 @@ import time
 
 import numpy as np
 
-import kernel
-import outcome
-import parameters
-import provenance
-import rundir
+from . import kernel
+from model import chain_rules, outcome, parameters, provenance, rundir
 
 CHUNK_STEPS = 20000
 SNAP_ROWS = 1 << 19
@@ -41,7 +38,7 @@ def pack(specs):
         fpar[c, kernel.F_CONTACT], fpar[c, kernel.F_MASS], fpar[c, kernel.F_RHO] = (
             d.contact_force, d.mass, d.rho)
         fpar[c, kernel.F_DAMP], fpar[c, kernel.F_T_MAX] = d.damp, p.t_max
-        fpar[c, kernel.F_OVERLAP] = parameters.OVERLAP_LIMIT * p.radius
+        fpar[c, kernel.F_OVERLAP] = chain_rules.OVERLAP_LIMIT * p.radius
         fpar[c, kernel.F_GAP], fpar[c, kernel.F_SPACING] = d.S0, d.spacing
         fpar[c, kernel.F_WORK], fpar[c, kernel.F_U_MIN] = d.work, d.u_min
         fpar[c, kernel.F_MARGIN] = parameters.SETTLED_MARGIN
@@ -179,7 +176,7 @@ def _finish(spec, writer, chains, state, c, busy, draw):
     if status in (kernel.NONFINITE, kernel.OVERLAP):
         writer.abort()
         overlap = -np.min(x[1:] - x[:-1] - 2.0 * p.radius) if status == kernel.OVERLAP else None
-        return outcome.Finished(spec, error=parameters.guard_message(k, k * d.dt, d.dt, overlap))
+        return outcome.Finished(spec, error=chain_rules.guard_message(k, k * d.dt, d.dt, overlap))
     bridges = slice(b0, b0 + n - 1)
     result = outcome.RunResult(
         steps=int(k), t_end=k * d.dt,

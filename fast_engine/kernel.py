@@ -36,13 +36,16 @@ neighbour moves (never with --noise or --naive-spacing: their forces are not
 0.0). bench/reference_simd.c is the same step in C.
 """
 import hashlib
+import math
 import os
+import types
 from collections import namedtuple
 from pathlib import Path
 
 import capillary
 import chain_energy
 import hertz
+from model import chain_rules
 
 
 def _cache_dir():
@@ -50,11 +53,14 @@ def _cache_dir():
 
     numba only checks the file of a cached function, not the files of the
     functions it calls; the laws live in contact-laws/, so a changed law must
-    not reuse a stale compiled advance(): the directory name hashes all three.
+    not reuse a stale compiled advance(): the directory name hashes all three
+    files and the law registry (every law's name and the bytecode of its force).
     """
+    laws = repr([(entry.name, entry.compiles, entry.force.__code__.co_code,
+                  entry.force.__code__.co_consts) for entry in capillary.LAWS]).encode()
     digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes()
-                                     for m in (capillary, chain_energy, hertz))
-                            + Path(__file__).read_bytes()).hexdigest()[:16]
+                                     for m in (capillary, chain_energy, hertz, chain_rules))
+                            + Path(__file__).read_bytes() + laws).hexdigest()[:16]
     return str(Path(__file__).resolve().parent / "__pycache__" / f"numba-{digest}")
 
 
@@ -65,16 +71,52 @@ import numpy as np  # noqa: E402
 numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]  # if numba was imported earlier
 
 OPTS = dict(cache=True, error_model="numpy")
-cap_force = numba.njit(inline="always", **OPTS)(capillary.separated_kernel)
+
+
+def _compiled_dispatch():
+    """capillary.separated_kernel compiled: an if-chain over the registry's compiling laws
+    (capillary.dispatch_source), each law's own force compiled. Returns it and the codes."""
+    codes = tuple(i for i, entry in enumerate(capillary.LAWS) if entry.compiles)
+    namespace = {"math": math, **{f"_force_{i}": numba.njit(inline="always", **OPTS)(
+        capillary.LAWS[i].force) for i in codes}}
+    exec(capillary.dispatch_source(codes), namespace)  # noqa: S102  (source made above)
+    # inlined into every caller, so it needs no cache of its own (it has no source file)
+    dispatch = numba.njit(inline="always", error_model=OPTS["error_model"])
+    return dispatch(namespace["separated_kernel"]), codes
+
+
+# the laws this engine runs (capillary.Law.compiles when the engine was loaded)
+cap_force, COMPILED_LAWS = _compiled_dispatch()
 contact_force = numba.njit(inline="always", **OPTS)(hertz.contact_kernel)
+
+
+def _compiled_rules(names):
+    """{name: compiled function} of the functions `names` of model/chain_rules.py, each
+    calling the compiled versions of the others (numba reads a function's globals at
+    compile time: they are rebound to a scope that holds the compiled ones)."""
+    scope = dict(vars(chain_rules))
+    for name in names:
+        f = getattr(chain_rules, name)
+        scope[name] = numba.njit(inline="always", **OPTS)(
+            types.FunctionType(f.__code__, scope, name, f.__defaults__))
+    return {name: scope[name] for name in names}
+
+
+RULES = _compiled_rules(("gap", "guard_violated", "crossing_fraction", "rupture_time",
+                         "front_deviation"))
+_gap, _guard = RULES["gap"], RULES["guard_violated"]
+_rupture_time, _deviation = RULES["rupture_time"], RULES["front_deviation"]
 
 
 # The Bagheri law and the Hertz force typed once: numba's IR inlining of the whole
 # multi-law function at every call site costs seconds of compile time; LLVM still
 # inlines these into the vectorized loops.
+_bagheri_force = numba.njit(inline="always", **OPTS)(capillary.law("bagheri").force)
+
+
 @numba.njit(**OPTS)
 def _bagheri(s, ct, table):
-    return cap_force(s, capillary.BAGHERI, ct, table)
+    return _bagheri_force(s, ct, table)
 
 
 @numba.njit(**OPTS)
@@ -93,8 +135,10 @@ Buffers = namedtuple("Buffers", "ev_i ev_f snap_i snap_f snap_x snap_v")  # even
 
 # chain status
 RUNNING, COLLAPSED, TIME_LIMIT, NONFINITE, OVERLAP, SETTLED = range(6)
-# event kinds, in the order of rundir.EVENT_KINDS
-CUT, RUPTURE, FRONT, CONTACT_START, CONTACT_END, REFORM = range(6)
+# event kinds (chain_rules.EVENT_KINDS)
+CUT, RUPTURE, FRONT, CONTACT_START, CONTACT_END, REFORM = (
+    chain_rules.CUT, chain_rules.RUPTURE, chain_rules.FRONT, chain_rules.CONTACT_START,
+    chain_rules.CONTACT_END, chain_rules.REFORM)
 # per-chain float parameters (columns of `fpar`)
 (F_DT, F_TWO_R, F_S_R, F_CONTACT, F_MASS, F_RHO, F_DAMP, F_T_MAX, F_OVERLAP, F_GAP, F_SPACING,
  F_WORK, F_U_MIN, F_MARGIN) = range(14)
@@ -150,16 +194,12 @@ def _gaps(xc, S, m, displacements, gap, two_r, overlap_limit):
     """S of bridges 0..m-1 from positions (or displacements); True if one is non-finite
     or deeper than the overlap limit (the guards)."""
     bad = False
-    if displacements:
-        for i in range(m):
-            s_i = (xc[i + 1] - xc[i]) + gap
-            S[i] = s_i
-            bad |= not ((abs(s_i) < np.inf) & (-s_i <= overlap_limit))
-    else:
-        for i in range(m):
-            s_i = xc[i + 1] - xc[i] - two_r
-            S[i] = s_i
-            bad |= not ((abs(s_i) < np.inf) & (-s_i <= overlap_limit))
+    # with displacements S = (u[i+1] - u[i]) + S0, i.e. the gap rule with 2R -> -S0
+    offset = -gap if displacements else two_r
+    for i in range(m):
+        s_i = _gap(xc[i], xc[i + 1], offset)
+        S[i] = s_i
+        bad |= _guard(s_i, overlap_limit)
     return bad
 
 
@@ -178,8 +218,8 @@ def _bagheri_forces(S, force, m, ct, table, f_contact):
 
 @numba.njit(**OPTS)
 def _gaps_and_flags(xc, S, icu, cnu, m, offset, overlap_limit, s_r):
-    """S of bridges 0..m-1, S = (x[i+1] - x[i]) + offset (offset -2R, or S0 with
-    displacements: the arithmetic of _gaps, as a - b + c = a - b - (-c)), and the flags
+    """S of bridges 0..m-1, S = (x[i+1] - x[i]) - offset (offset 2R, or -S0 with
+    displacements: the arithmetic of _gaps), and the flags
     of the step over them: (bad, breaking, touching_any, contact_change, stretched) and
     the first and last intact stretched bridge (lo, hi; m, -1 if none).
 
@@ -195,9 +235,9 @@ def _gaps_and_flags(xc, S, icu, cnu, m, offset, overlap_limit, s_r):
     lo = m  # the first and last intact stretched bridge
     hi = -1
     for i in range(m):
-        s_i = (xc[i + 1] - xc[i]) + offset
+        s_i = _gap(xc[i], xc[i + 1], offset)
         S[i] = s_i
-        bad |= np.uint8(not ((abs(s_i) < np.inf) & (-s_i <= overlap_limit)))
+        bad |= np.uint8(_guard(s_i, overlap_limit))
         touches = np.uint8(s_i <= 0)
         intact_i = icu[i]
         breaking |= intact_i & np.uint8(s_i > s_r)
@@ -386,7 +426,7 @@ def advance(chains, state, buffers, max_steps):
             fused = False
             if two_pass and k > 0:  # the common step in two passes
                 bad, breaking, touching_any, contact_change, stretched, lo, hi = _gaps_and_flags(
-                    xc, S, icu, cnu, m, gap if displacements else -two_r, overlap_limit, s_r)
+                    xc, S, icu, cnu, m, -gap if displacements else two_r, overlap_limit, s_r)
                 stretched |= np.uint8(m < nb)  # the quiet bridges are intact and stretched
                 fused = bad == 0 and breaking == 0 and not (reform and touching_any != 0)
                 if fused:
@@ -429,11 +469,7 @@ def advance(chains, state, buffers, max_steps):
                     for i in range(m):
                         s_i = S[i]
                         if ic[i] and s_i > s_r:
-                            if k > 0:
-                                frac = (s_r - sp[i]) / (s_i - sp[i])
-                                rupture_t[b0 + i] = (k - 1 + frac) * dt
-                            else:
-                                rupture_t[b0 + i] = 0.0
+                            rupture_t[b0 + i] = _rupture_time(k, dt, sp[i], s_i, s_r)
                             ic[i] = False
                             n_ev = _event(ev_i, ev_f, n_ev, c, k, RUPTURE, i, -1, rupture_t[b0 + i],
                                           *_ends(x, s0, i, spacing, displacements))
@@ -458,8 +494,7 @@ def advance(chains, state, buffers, max_steps):
                     # the capillary force: without the Hertz part, the contact value for S <= 0
                     fcap = force[i] if S[i] > 0 else (f_contact if ic[i] else 0.0)
                     if fcap != f0c[i] and not (ascending and reached[last, b0 + i]):
-                        ratio = fcap / f0c[i]
-                        dev = abs(ratio - 1.0) if two_sided else abs(ratio) - 1.0
+                        dev = _deviation(fcap, f0c[i], two_sided)
                         if dev > eps_min:
                             for e in range(n_eps):
                                 if not reached[e, b0 + i] and dev > eps[e]:

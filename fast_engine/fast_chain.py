@@ -1,6 +1,6 @@
 """Cascade crack in a chain of beads, on the fast (numba) engine.
 
-    /usr/bin/python3 fast-engine/fast_chain.py [options]
+    /usr/bin/python3 fast_engine/fast_chain.py [options]
 
 The same model, options and run directory as yade-scripts/chain.py
 (engine "fast" in summary.json), integrated by a compiled loop instead of
@@ -15,24 +15,15 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bootstrap: layout.py
 import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
-import command  # noqa: E402
-import outcome  # noqa: E402
-import parameters  # noqa: E402
-from errors import ParameterError  # noqa: E402
+from model import command, outcome, parameters  # noqa: E402
 
 ENGINE = "fast"
-PROG = "fast-engine/fast_chain.py"
-
-
-def refuse_vtk(_params, _derived, output):
-    if output.vtk_every:
-        raise ParameterError("--vtk-every", "the fast engine writes no VTK files",
-                             "0 (use the yade engine for ParaView output)")
+PROG = "fast_engine/fast_chain.py"
 
 
 def start(params, derived, output, out, _prepared=None):
     """Compile or load the kernel, run the chain, write it; the exit status."""
-    import batch
+    from fast_engine import batch
     compile_s = batch.warm_up()
     print(command.header(derived, f"kernel ready in {compile_s:.2f} s"), flush=True)
     t0 = time.perf_counter()
@@ -48,7 +39,7 @@ def start(params, derived, output, out, _prepared=None):
 
 
 def main(argv):
-    return command.main(argv, PROG, __doc__.split("\n\n")[2], ENGINE, start, prepare=refuse_vtk)
+    return command.main(argv, PROG, __doc__.split("\n\n")[2], {ENGINE: start})
 
 
 if __name__ == "__main__":

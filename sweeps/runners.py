@@ -1,35 +1,24 @@
-"""The engines a sweep can run, by name: the one place that knows how to run a chain.
+"""How a sweep runs its tasks on the engines of model/engines.py.
 
-Each Engine runs a list of parameters.RunSpec (one task) and returns one
-report dict per spec ({"out", "status": "done"|"failed", "ended_by" or
-"reason"}). Adding an engine is one entry in ENGINES.
+A task is a list of parameters.RunSpec of one engine; `run_task` runs it and
+returns one report dict per spec ({"out", "status": "done"|"failed",
+"ended_by" or "reason"}, and where it ran). The engines themselves, and what
+each can run, are model/engines.py's records.
 """
-import dataclasses
 import os
 import socket
 import subprocess
 import sys
 
 import layout
-import options
-import rundir
+from model import engines, options, rundir
 
 BATCH_MAX = 12
 RUN_TIMEOUT = 6 * 3600   # s, one run of a subprocess engine
 
 
-@dataclasses.dataclass(frozen=True)
-class Engine:
-    """How to run specs on one engine. batched: many specs in one call (one task);
-    adapt(params): the parameters the engine actually runs (e.g. imposed options)."""
-    name: str
-    run: object
-    batched: bool = False
-    adapt: object = staticmethod(lambda params: params)
-
-
 def _run_fast(specs):
-    import batch
+    from fast_engine import batch
     reports = []
     for done in batch.run_batch(specs):
         if done.error:
@@ -41,7 +30,7 @@ def _run_fast(specs):
 
 
 def command_engine(argv_of):
-    """An Engine.run that runs the command argv_of(spec) once per spec (a subprocess in
+    """A runner that runs the command argv_of(spec) once per spec (a subprocess in
     the project's root) and reads the run directory it wrote."""
     def run(specs):
         reports = []
@@ -59,45 +48,14 @@ def command_engine(argv_of):
     return run
 
 
-def yade_script(script, *extra):
-    """An Engine.run: yade -n -x yade-scripts/<script> [extra] [options] per spec."""
-    return command_engine(lambda spec: ["yade", "-n", "-x", str(layout.ROOT / "yade-scripts" / script),
-                                        *extra, *options.to_argv(spec.params, spec.output)])
-
-
-def liggghts_script(model):
-    """An Engine.run: /usr/bin/python3 yade-scripts/liggghts_chain.py with LIGGGHTS's
-    cohesion model `model` (washino or easo) per spec."""
-    return command_engine(lambda spec: [sys.executable,
-                                        str(layout.ROOT / "yade-scripts" / "liggghts_chain.py"),
-                                        "--liggghts-model", model,
+def runner(name):
+    """How a sweep runs specs of engine `name` (model/engines.py): the fast engine in
+    batches in this process, every other engine by its command, once per spec."""
+    record = engines.engine(name)
+    if record.batched:
+        return _run_fast
+    return command_engine(lambda spec: [*record.argv(layout.ROOT),
                                         *options.to_argv(spec.params, spec.output)])
-
-
-def _liggghts(params):
-    """What liggghts_chain.py runs: LIGGGHTS's own law (--capillary rabinovich stands for
-    it), Lian's rupture distance, bridges that re-form (its parse())."""
-    return dataclasses.replace(params, capillary="rabinovich", rupture="lian",
-                               reform_bridges=True)
-
-
-def _native(params):
-    """What native_chain.py runs: YADE re-forms bridges at every contact, and the law
-    defaults to willett-numeric (its parse())."""
-    changes = {"reform_bridges": True}
-    if params.capillary == "bagheri":
-        changes["capillary"] = "willett-numeric"
-    return dataclasses.replace(params, **changes)
-
-
-ENGINES = {e.name: e for e in (
-    Engine("fast", _run_fast, batched=True),
-    Engine("yade", yade_script("chain.py")),
-    Engine("yade-native", yade_script("native_chain.py"), adapt=_native),
-    Engine("yade-mindlin", yade_script("chain.py", "--contact", "yade-mindlin")),
-    Engine("liggghts", liggghts_script("washino"), adapt=_liggghts),
-    Engine("liggghts-easo", liggghts_script("easo"), adapt=_liggghts),
-)}
 
 
 def where():
@@ -119,7 +77,7 @@ def where():
 def run_task(task):
     """Run one task (a list of RunSpecs of one engine); returns one report dict per spec."""
     place = where()
-    return [dict(r, **place) for r in ENGINES[task[0].engine].run(task)]
+    return [dict(r, **place) for r in runner(task[0].engine)(task)]
 
 
 def make_tasks(specs, jobs):
@@ -128,7 +86,7 @@ def make_tasks(specs, jobs):
     tasks = []
     batched = {}
     for s in specs:
-        if ENGINES[s.engine].batched:
+        if engines.engine(s.engine).batched:
             batched.setdefault(s.engine, []).append(s)
         else:
             tasks.append([s])
