@@ -27,7 +27,7 @@ sys.path.insert(0, str(BENCH.parent))  # bootstrap: layout.py
 import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 from bench import numba_cache  # noqa: E402
-from model import parameters, provenance  # noqa: E402
+from model import parameters, provenance, rundir  # noqa: E402
 from bench.rss import peak_rss_kb  # noqa: E402
 
 numba_cache.configure()  # before kernel is imported
@@ -56,7 +56,7 @@ def main(argv=None):
         total = time.perf_counter() - t0
         if res.error:
             raise SystemExit(res.error)
-        snap_bytes = (out / "snapshots.csv.gz").stat().st_size
+        snap_bytes = rundir.snapshot_file(out).stat().st_size
     s = res.summary
     print("RESULT-JSON:" + json.dumps({
         "engine": "fast", "n": args.n, "alpha": args.alpha, "steps": s["steps"],

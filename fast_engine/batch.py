@@ -140,7 +140,7 @@ def run_batch(specs, progress=None, chunk_steps=CHUNK_STEPS, draw=None):
     writers = []
     try:
         for s in specs:
-            writers.append(rundir.RunWriter(s.out))
+            writers.append(rundir.RunWriter(s.out, s.output.snapshot_format))
         sizes = np.diff(chains.s_off)
         busy = np.zeros(nc)
         done = set()

@@ -59,6 +59,9 @@ HELP = {
     "out": ("DIR", "run directory (default runs/<engine>-n<N>-a<ALPHA>-<hash>), written "
             "atomically; it must be new, empty, or a run directory, which is replaced"),
     "snapshot_every": ("STEPS", "write all sphere positions every STEPS steps (>= 1)"),
+    "snapshot_format": ("FORMAT", "npy: snapshots.npy, NumPy's binary .npy (one record per "
+                        "snapshot: step, t_s, x_m[n], v_m_s[n]); csv: snapshots.csv.gz, text "
+                        "rows step,t_s,sphere,x_m,v_m_s"),
     "vtk_every": ("STEPS", "write VTK files for ParaView every STEPS steps (0 = never)"),
     "picture": (None, "also draw the final configuration as final.png in the run directory"),
     "gui_speed": ("US_PER_S", "slow motion in YADE's GUI: simulated microseconds per "

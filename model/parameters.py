@@ -77,6 +77,7 @@ class OutputOptions:
     """Options that change what is written, never the numbers of a run."""
     out: str = None
     snapshot_every: int = 200
+    snapshot_format: str = rundir.DEFAULT_SNAPSHOT_FORMAT
     vtk_every: int = 0
     picture: bool = False
     max_work: float = MAX_WORK
@@ -136,6 +137,7 @@ _VALID = {
     "seed": "integer, 0 <= seed < 2^63",
     "noise": "finite, >= 0 m",
     "snapshot_every": f"integer, 1 <= STEPS <= {INT_MAX}",
+    "snapshot_format": ", ".join(rundir.SNAPSHOT_FORMATS),
     "vtk_every": f"integer, 0 <= STEPS <= {INT_MAX}",
     "max_work": "finite, > 0 sphere-steps",
     "gui_speed": "finite, >= 0 us of simulated time per second",
@@ -195,7 +197,8 @@ def _convert(name, value):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         return _number(name, value, int)
-    if name in ("capillary", "rupture", "front_criterion", "positions", "end", "out"):
+    if name in ("capillary", "rupture", "front_criterion", "positions", "end", "out",
+                "snapshot_format"):
         return None if value is None else str(value)
     if name == "dt" and (value is None or str(value).strip().lower() in ("", "auto")):
         return None
@@ -247,6 +250,8 @@ def validate(p):
 def validate_output(o):
     """Raise ParameterError if the output options are invalid or not writable."""
     _require(1 <= o.snapshot_every <= INT_MAX, "snapshot_every", f"got {o.snapshot_every}")
+    _require(o.snapshot_format in rundir.SNAPSHOT_FORMATS, "snapshot_format",
+             f"unknown format {o.snapshot_format!r}")
     _require(0 <= o.vtk_every <= INT_MAX, "vtk_every", f"got {o.vtk_every}")
     _positive("max_work", o.max_work)
     _positive("gui_speed", o.gui_speed, allow_zero=True)

@@ -5,7 +5,9 @@ A run directory holds
     summary.json       parameters, outcome, provenance (SUMMARY_SCHEMA_VERSION)
     events.csv         EVENT_COLUMNS, one row per event, in time order
     final.csv          FINAL_COLUMNS, one row per sphere at the end
-    snapshots.csv.gz   SNAPSHOT_COLUMNS, every sphere every --snapshot-every steps
+    snapshots.npy      every sphere every --snapshot-every steps: NumPy .npy, one record
+                       per snapshot (SNAPSHOT_DTYPE: step, t_s, x_m[n], v_m_s[n]);
+                       or snapshots.csv.gz (--snapshot-format csv), SNAPSHOT_COLUMNS rows
     vtk/               optional, ParaView files
 
 It is written into a hidden temporary directory next to its final place and
@@ -37,14 +39,32 @@ import numpy as np
 import layout
 from . import chain_rules, provenance
 
-SUMMARY_SCHEMA_VERSION = 2   # 2: summary_sha256 covers summary.json itself
+SUMMARY_SCHEMA_VERSION = 3   # 2: summary_sha256 covers summary.json; 3: snapshots.npy
 EVENT_COLUMNS = ("step", "t_s", "kind", "bridge", "eps", "x_left_m", "x_right_m")
 EVENT_KINDS = chain_rules.EVENT_KINDS
 FINAL_COLUMNS = ("sphere", "x_m", "v_m_s", "fragment")
 SNAPSHOT_COLUMNS = ("step", "t_s", "sphere", "x_m", "v_m_s")
-DATA_FILES = ("events.csv", "final.csv", "snapshots.csv.gz")
+# --snapshot-format -> the snapshot file (binary .npy by default: no text to format)
+SNAPSHOT_FILES = {"npy": "snapshots.npy", "csv": "snapshots.csv.gz"}
+SNAPSHOT_FORMATS = tuple(SNAPSHOT_FILES)
+DEFAULT_SNAPSHOT_FORMAT = "npy"
 # what a run directory may hold: a directory holding anything else is never replaced
-RUN_ENTRIES = frozenset(DATA_FILES + ("summary.json", "final.png", "vtk"))
+RUN_ENTRIES = frozenset(("events.csv", "final.csv", *SNAPSHOT_FILES.values(), "summary.json",
+                         "final.png", "vtk"))
+
+
+def data_files(snapshot_format=DEFAULT_SNAPSHOT_FORMAT):
+    """The data files of a run directory whose snapshots have this format."""
+    return ("events.csv", "final.csv", SNAPSHOT_FILES[snapshot_format])
+
+
+DATA_FILES = data_files()  # with the default snapshot format
+
+
+def snapshot_dtype(n):
+    """The record of one snapshot of n spheres in snapshots.npy (little-endian)."""
+    return np.dtype([("step", "<i8"), ("t_s", "<f8"), ("x_m", "<f8", (n,)),
+                     ("v_m_s", "<f8", (n,))])
 def params_hash(params_dict, engine):
     """Stable 12-hex-digit hash of all inputs of a run and of the code that computes it."""
     text = json.dumps({"engine": engine, "params": params_dict, "code": provenance.code_hash()},
@@ -314,6 +334,86 @@ class _Stream:
             pass
 
 
+class _NpyStream:
+    """snapshots.npy being written: NumPy's .npy format version 1.0 of a 1-d array of
+    snapshot_dtype(n) records, appended as they come (memory stays O(n)).
+
+    The header holds the record count, written at the start with a fixed width and
+    set when the file is closed; the file is then fsync'ed and hashed (one
+    sequential read, from the page cache) in a worker thread (_pool) while the
+    caller goes on. Same records, same bytes, however they were cut into writes.
+    """
+
+    COUNT_WIDTH = 20  # digits of the record count in the header
+
+    def __init__(self, path):
+        self.path = path
+        self._raw = open(path, "wb")
+        self._dtype = None
+        self._count = 0
+        self._digest = None
+        self._job = None
+        self.closed = False
+
+    def _header(self):
+        d = self._dtype
+        descr = repr(np.lib.format.dtype_to_descr(d))
+        text = (f"{{'descr': {descr}, 'fortran_order': False, "
+                f"'shape': ({self._count:>{self.COUNT_WIDTH}d},), }}")
+        # magic, version 1.0, header length; the header padded to a multiple of 64 bytes
+        pad = 64 - (10 + len(text) + 1) % 64
+        text = text + " " * (pad % 64) + "\n"
+        return b"\x93NUMPY\x01\x00" + struct.pack("<H", len(text)) + text.encode("latin1")
+
+    def write(self, steps, t, x, v):
+        """Records (steps[j], t[j], x[j], v[j]); x, v of shape (records, n)."""
+        x = np.asarray(x, float)
+        if self._dtype is None:
+            self._dtype = snapshot_dtype(x.shape[1])
+            self._raw.write(self._header())
+        rec = np.empty(len(x), self._dtype)
+        rec["step"], rec["t_s"], rec["x_m"], rec["v_m_s"] = steps, t, x, v
+        self._raw.write(rec.tobytes())
+        self._count += len(rec)
+
+    def _finish(self):
+        self._raw.flush()
+        os.fsync(self._raw.fileno())
+        self._raw.close()
+        self._digest = _sha256(self.path)
+
+    def close(self):
+        """Set the record count; fsync, close and hash in a worker."""
+        if not self.closed:
+            self.closed = True
+            if self._dtype is not None:
+                self._raw.seek(0)
+                self._raw.write(self._header())
+            self._job = _pool().submit(self._finish)
+
+    def digest(self):
+        """SHA-256 (hex) of the whole file (waits for the worker)."""
+        self.wait()
+        return self._digest
+
+    def wait(self):
+        """Once closed: wait for the fsync and the hash, raise their OSError."""
+        if self._job is not None:
+            self._job.result()
+
+    def abort(self):
+        """Stop: wait for a worker under way, close the file; never raises."""
+        self.closed = True
+        try:
+            self.wait()
+        except Exception:
+            pass
+        try:
+            self._raw.close()
+        except Exception:
+            pass
+
+
 def atomic_write(path, write):
     """Create `path` atomically: write(tmp) fills a temporary sibling (same suffix, so
     writers that go by it still work), which is fsync'ed and renamed onto `path`."""
@@ -357,8 +457,12 @@ class RunWriter:
     the temporary directories of dead writers next to it.
     """
 
-    def __init__(self, out_dir):
+    def __init__(self, out_dir, snapshot_format=DEFAULT_SNAPSHOT_FORMAT):
+        if snapshot_format not in SNAPSHOT_FILES:
+            raise ValueError(f"snapshot format {snapshot_format!r} (valid: "
+                             f"{', '.join(SNAPSHOT_FILES)})")
         self.out = Path(out_dir).resolve()
+        self.snapshot_format = snapshot_format
         self.committed = False
         self._events = self._snap = None
         self.out.parent.mkdir(parents=True, exist_ok=True)
@@ -374,8 +478,12 @@ class RunWriter:
     def _open(self):
         self._events = _Stream(self.tmp / "events.csv")
         self._events.write(",".join(EVENT_COLUMNS) + "\n")
-        self._snap = _Stream(self.tmp / "snapshots.csv.gz", gz=True)
-        self._snap.write(",".join(SNAPSHOT_COLUMNS) + "\n")
+        name = SNAPSHOT_FILES[self.snapshot_format]
+        if self.snapshot_format == "npy":
+            self._snap = _NpyStream(self.tmp / name)
+        else:
+            self._snap = _Stream(self.tmp / name, gz=True)
+            self._snap.write(",".join(SNAPSHOT_COLUMNS) + "\n")
 
     @property
     def vtk_dir(self):
@@ -401,8 +509,13 @@ class RunWriter:
             eps, _reprs(x_left), _reprs(x_right)))) + "\n")
 
     def snapshot(self, step, t, x, v):
-        """Rows `step,t,sphere,x,v` of every sphere; numbers as repr (shortest round trip).
-        repr of a list of floats is the repr of each, computed in C: one call per array."""
+        """One snapshot: x, v of every sphere at step, t. In the CSV format rows
+        `step,t,sphere,x,v` with numbers as repr (shortest round trip): repr of a list of
+        floats is the repr of each, computed in C: one call per array."""
+        if self.snapshot_format == "npy":
+            self._snap.write([step], [t], np.asarray(x, float)[None, :],
+                             np.asarray(v, float)[None, :])
+            return
         head = f"{step},{_fmt(t)},"
         xs = repr(np.asarray(x, float).tolist())[1:-1].split(", ")
         vs = repr(np.asarray(v, float).tolist())[1:-1].split(", ")
@@ -415,6 +528,9 @@ class RunWriter:
         repr (_reprs)."""
         x, v = np.asarray(x, float), np.asarray(v, float)
         if x.size == 0:
+            return
+        if self.snapshot_format == "npy":
+            self._snap.write(np.asarray(steps, np.int64), np.asarray(t, float), x, v)
             return
         n = x.shape[1]
         heads = [f"{k},{s}," for k, s in zip(np.asarray(steps, np.int64).tolist(), _reprs(t))]
@@ -442,8 +558,9 @@ class RunWriter:
             syncs.append(_pool().submit(_fsync_path, self.tmp / "final.csv"))
             digests = {"events.csv": self._events.digest(),
                        "final.csv": hashlib.sha256(final).hexdigest(),
-                       "snapshots.csv.gz": self._snap.digest()}
-            summary = dict(summary, files={name: digests[name] for name in DATA_FILES})
+                       SNAPSHOT_FILES[self.snapshot_format]: self._snap.digest()}
+            summary = dict(summary, files={name: digests[name]
+                                           for name in data_files(self.snapshot_format)})
             summary["summary_sha256"] = summary_digest(summary)
             with open(self.tmp / "summary.json", "w") as f:
                 f.write(json.dumps(summary, indent=2, allow_nan=False) + "\n")
@@ -543,7 +660,8 @@ def check_complete(run_dir, verify=True):
 def check_files(run_dir, summary):
     """IncompleteRun unless every data file exists with the SHA-256 `summary` records."""
     files = summary.get("files")
-    if not isinstance(files, dict) or set(files) != set(DATA_FILES):
+    if not isinstance(files, dict) or not any(set(files) == set(data_files(f))
+                                              for f in SNAPSHOT_FORMATS):
         raise IncompleteRun(f"{run_dir}: summary.json does not list the data files")
     for name, digest in files.items():
         path = Path(run_dir) / name
@@ -570,6 +688,44 @@ def read_final(run_dir):
     return pd.read_csv(Path(run_dir) / "final.csv", float_precision="round_trip")
 
 
-def read_snapshots(run_dir):
+def snapshot_file(run_dir):
+    """The snapshot file of a run directory (snapshots.npy or snapshots.csv.gz)."""
+    for name in SNAPSHOT_FILES.values():
+        path = Path(run_dir) / name
+        if path.is_file():
+            return path
+    raise IncompleteRun(f"{run_dir}: no snapshot file ({', '.join(SNAPSHOT_FILES.values())})")
+
+
+def read_snapshot_arrays(run_dir):
+    """(steps, t_s, x_m, v_m_s) of every snapshot: arrays of shape (S,), (S,), (S, n),
+    (S, n), from either snapshot format (ValueError for a damaged file)."""
+    path = snapshot_file(run_dir)
+    if path.suffix == ".npy":
+        rec = np.load(path, allow_pickle=False)
+        if rec.dtype.names != ("step", "t_s", "x_m", "v_m_s") or rec.ndim != 1:
+            raise ValueError(f"{path}: not a snapshot file (fields {rec.dtype.names})")
+        return rec["step"], rec["t_s"], rec["x_m"].reshape(len(rec), -1), \
+            rec["v_m_s"].reshape(len(rec), -1)
     import pandas as pd
-    return pd.read_csv(Path(run_dir) / "snapshots.csv.gz", float_precision="round_trip")
+    df = pd.read_csv(path, float_precision="round_trip").sort_values(["step", "sphere"],
+                                                                      kind="stable")
+    n = int(df["sphere"].max()) if len(df) else 0
+    if n == 0 or len(df) != df["step"].nunique() * n:
+        raise ValueError(f"{path}: not every snapshot has {n} spheres")
+    return (df["step"].to_numpy()[::n], df["t_s"].to_numpy()[::n],
+            df["x_m"].to_numpy().reshape(-1, n), df["v_m_s"].to_numpy().reshape(-1, n))
+
+
+def read_snapshots(run_dir):
+    """Every snapshot as a pandas DataFrame of SNAPSHOT_COLUMNS (one row per sphere and
+    snapshot, spheres 1-based), from either snapshot format."""
+    import pandas as pd
+    path = snapshot_file(run_dir)
+    if path.suffix != ".npy":
+        return pd.read_csv(path, float_precision="round_trip")
+    steps, t, x, v = read_snapshot_arrays(run_dir)
+    s, n = x.shape
+    return pd.DataFrame({"step": np.repeat(steps, n), "t_s": np.repeat(t, n),
+                         "sphere": np.tile(np.arange(1, n + 1), s), "x_m": x.ravel(),
+                         "v_m_s": v.ravel()})

@@ -25,8 +25,9 @@ from model import fragments, options, rundir  # noqa: E402
 from errors import ParameterError  # noqa: E402
 
 # Schema versions this module reads, and the event/snapshot column names of each.
-# (2 adds the summary's own hash; the data files are those of 1.)
-READABLE_SCHEMAS = {1: {"t": "t_s", "x": "x_m"}, 2: {"t": "t_s", "x": "x_m"}}
+# (2 adds the summary's own hash; 3 binary snapshots, snapshots.npy, or the CSV of 1 and 2.)
+READABLE_SCHEMAS = {1: {"t": "t_s", "x": "x_m"}, 2: {"t": "t_s", "x": "x_m"},
+                    3: {"t": "t_s", "x": "x_m"}}
 
 
 def _schema(run_dir):
@@ -53,8 +54,14 @@ def _schema(run_dir):
 
 def initial_positions(run_dir, cols):
     """Sphere positions (m) of the first snapshot, read from the head of the file only."""
+    path = rundir.snapshot_file(run_dir)
+    if path.suffix == ".npy":
+        snaps = np.load(path, mmap_mode="r", allow_pickle=False)
+        if not len(snaps) or snaps["step"][0] != 0:
+            raise ValueError(f"{path}: the first snapshot is not of step 0")
+        return np.array(snaps["x_m"][0], dtype=float)
     x = []
-    with gzip.open(Path(run_dir) / "snapshots.csv.gz", "rt") as f:
+    with gzip.open(path, "rt") as f:
         head = f.readline().strip().split(",")
         i_step, i_x = head.index("step"), head.index(cols["x"])
         for line in f:

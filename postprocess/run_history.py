@@ -42,7 +42,8 @@ def front_at(fronts, t):
 
 
 def snapshot_table(snapshots):
-    """(times, x) from snapshots.csv.gz: x[j] holds the n positions at times[j]."""
+    """(times, x) from the snapshots (rundir.read_snapshots): x[j] holds the n positions
+    at times[j]."""
     snaps = snapshots.sort_values(["step", "sphere"], kind="stable")
     steps = snaps["step"].to_numpy()
     cut = np.flatnonzero(np.diff(steps)) + 1

@@ -22,13 +22,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from model import rundir
+
 ROOT = Path(__file__).resolve().parents[1]
 CHAIN = ROOT / "yade-scripts" / "chain.py"
 HARNESS = ROOT / "tests" / "yade_checks" / "gui_run.py"  # chain.py + the driver gui_snapshot.py
 N, ALPHA, SPEED = 16, 1.5, 2.0        # 2 us of simulated time per second: ~1 s of cascade
 SCREEN = "1280x1024x24"
 TIMEOUT = 240
-DATA_FILES = ("events.csv", "final.csv", "snapshots.csv.gz")
+DATA_FILES = rundir.DATA_FILES
 PROMPT_CHECK = "CHAIN-AT-PROMPT:"
 # typed at YADE's prompt once the run has ended (the driver returns with CHAIN_GUI_EXIT=0)
 PROMPT_INPUT = (

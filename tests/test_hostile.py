@@ -178,8 +178,8 @@ DAMAGE = {
         (d / "events.csv").read_text().splitlines()[0] + "\n"),
     "events-truncated": lambda d: (d / "events.csv").write_bytes(
         (d / "events.csv").read_bytes()[:200]),
-    "snapshots-truncated": lambda d: (d / "snapshots.csv.gz").write_bytes(
-        (d / "snapshots.csv.gz").read_bytes()[:300]),
+    "snapshots-truncated": lambda d: (d / "snapshots.npy").write_bytes(
+        (d / "snapshots.npy").read_bytes()[:300]),
     "summary-not-json": lambda d: (d / "summary.json").write_text("{not json"),
     "summary-not-utf8": lambda d: (d / "summary.json").write_bytes(b"\xff\xfe"),
     "summary-tampered": lambda d: (d / "summary.json").write_text(json.dumps(dict(

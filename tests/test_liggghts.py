@@ -8,7 +8,6 @@ complete run directory that extract.py reads back; bad input, a missing or
 failing LIGGGHTS and a LIGGGHTS that hangs give one line and no run directory.
 """
 import dataclasses
-import gzip
 import json
 import math
 import os
@@ -138,11 +137,9 @@ def test_chain_events_and_snapshots(chain):
     assert (ev.kind == "reform").sum() == s["n_reformed"] == s["liggghts"]["n_reformed"]
     rup = ev[ev.kind == "rupture"]
     assert np.all((rup.t_s > (rup.step - 1) * s["dt"]) & (rup.t_s <= rup.step * s["dt"]))
-    with gzip.open(out / "snapshots.csv.gz", "rt") as f:
-        rows = [line.split(",") for line in f.read().splitlines()[1:]]
-    first = [float(r[3]) for r in rows if r[0] == "0"]
-    assert first == [i * s["spacing"] for i in range(s["n"])]  # exact, from cgs
-    assert int(rows[-1][0]) == s["steps"]
+    steps, _, x, _ = rundir.read_snapshot_arrays(out)
+    assert steps[0] == 0 and x[0].tolist() == [i * s["spacing"] for i in range(s["n"])]  # exact
+    assert int(steps[-1]) == s["steps"]
 
 
 # --- refused input and failures -------------------------------------------------------------

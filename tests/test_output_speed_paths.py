@@ -33,7 +33,9 @@ SPECIALS = np.array([0.0, -0.0, 1e16, 1e22, 1.5e-5, 1e-7, 5e-324, 12345678901234
 
 
 class _Capture:
-    """What RunWriter.event(s) / snapshot(s) write, as text."""
+    """What RunWriter.event(s) / snapshot(s) write, as text (the CSV snapshot format)."""
+
+    snapshot_format = "csv"
 
     def __init__(self):
         self._events = io.StringIO()
@@ -163,8 +165,10 @@ def test_stream_bytes_do_not_depend_on_how_the_text_is_cut(tmp_path, gz):
             assert gzip.decompress((tmp_path / "small").read_bytes()).decode() == text_
 
 
-def test_committed_directory_reads_back_exactly(tmp_path):
-    """Values through the bulk writers, committed, read back with pandas: the same bits."""
+@pytest.mark.parametrize("fmt", rundir.SNAPSHOT_FORMATS)
+def test_committed_directory_reads_back_exactly(tmp_path, fmt):
+    """Values through the bulk writers, committed, read back: the same bits, either
+    snapshot format."""
     rng = np.random.default_rng(3)
     n, k, m = 13, 9, 40
     steps = np.arange(k) * 37
@@ -177,7 +181,7 @@ def test_committed_directory_reads_back_exactly(tmp_path):
               eps=[None if i % 3 else 10.0 ** -i for i in range(m)],
               x_left=_floats(rng, m, trial=6), x_right=_floats(rng, m, trial=7))
     fragment = np.arange(n) // 4 + 1
-    with rundir.RunWriter(tmp_path / "run") as w:
+    with rundir.RunWriter(tmp_path / "run", fmt) as w:
         w.events(ev["step"], ev["t"], ev["kind"], ev["bridge"], ev["eps"], ev["x_left"],
                  ev["x_right"])
         w.snapshots(steps[:4], t[:4], x[:4], v[:4])
@@ -186,8 +190,8 @@ def test_committed_directory_reads_back_exactly(tmp_path):
         w.commit({"schema_version": rundir.SUMMARY_SCHEMA_VERSION}, x[-1], v[-1], fragment)
     out = tmp_path / "run"
     summary = rundir.check_complete(out)
-    assert sorted(os.listdir(out)) == sorted(rundir.DATA_FILES + ("summary.json",))
-    for name in rundir.DATA_FILES:
+    assert sorted(os.listdir(out)) == sorted(rundir.data_files(fmt) + ("summary.json",))
+    for name in rundir.data_files(fmt):
         assert summary["files"][name] == hashlib.sha256((out / name).read_bytes()).hexdigest()
 
     def same(a, b):
@@ -244,3 +248,31 @@ def test_buffers_fit_the_run():
                               parameters.OutputOptions(snapshot_every=1))] * 3
     chains, _ = batch.pack(big)
     assert batch.buffers(chains).snap_x.size == batch.SNAP_ROWS
+
+
+def test_npy_snapshots_same_bytes_however_written_and_numpy_reads_them(tmp_path):
+    """snapshots.npy: one call for all, one per snapshot, or chunks: the same bytes; numpy's
+    own reader gives back every bit; the header's record count is the file's."""
+    rng = np.random.default_rng(7)
+    k, n = 23, 11
+    steps, t = np.arange(k) * 200, np.arange(k) * 3.7e-8
+    x, v = _floats(rng, k * n, trial=0).reshape(k, n), _floats(rng, k * n, trial=3).reshape(k, n)
+    ways = {"all": [slice(0, k)], "each": [slice(j, j + 1) for j in range(k)],
+            "chunks": [slice(0, 5), slice(5, 6), slice(6, k)]}
+    got = {}
+    for name, parts in ways.items():
+        with rundir.RunWriter(tmp_path / name) as w:
+            for s in parts:
+                if s.stop - s.start == 1:
+                    w.snapshot(int(steps[s][0]), t[s][0], x[s][0], v[s][0])
+                else:
+                    w.snapshots(steps[s], t[s], x[s], v[s])
+            w.commit({"schema_version": rundir.SUMMARY_SCHEMA_VERSION}, x[-1], v[-1],
+                     np.ones(n, int))
+        got[name] = (tmp_path / name / "snapshots.npy").read_bytes()
+    assert got["all"] == got["each"] == got["chunks"]
+    rec = np.load(tmp_path / "all" / "snapshots.npy")
+    assert rec.shape == (k,) and rec.dtype == rundir.snapshot_dtype(n)
+    assert np.array_equal(rec["step"], steps)
+    for field, want in (("t_s", t), ("x_m", x), ("v_m_s", v)):
+        assert np.array_equal(rec[field].view(np.int64), np.asarray(want, float).view(np.int64))

@@ -39,7 +39,7 @@ DESCRIPTION = __doc__.split("\n\n")[2].replace("\n", " ")
 def start(params, derived, output, out, _prepared=None):
     """Build the scene, attach the plugin engine and run it; the exit status."""
     print(command.header(derived), flush=True)
-    writer = rundir.RunWriter(out)
+    writer = rundir.RunWriter(out, output.snapshot_format)
     scene.build_chain(params, derived, parameters.initial_positions(params, derived),
                       output.vtk_every, writer.vtk_dir / "chain-" if output.vtk_every else None)
     versions = provenance.versions(yade=yade.config.version)

@@ -141,7 +141,7 @@ class Session:
         chain.summary           the summary dict (summary.json)
         chain.events            events.csv as a pandas DataFrame
         chain.final             final.csv as a pandas DataFrame
-        chain.snapshots()       snapshots.csv.gz as a pandas DataFrame
+        chain.snapshots()       the snapshots as a pandas DataFrame
         chain.picture()         show final.png (drawn from final.csv if the run has none)
         chain.out               the run directory
     """
@@ -573,9 +573,9 @@ class Session:
 
     # -- for the user and for tests ------------------------------------------------------------
     def snapshots(self):
-        """snapshots.csv.gz of the run as a pandas DataFrame."""
-        import pandas as pd
-        return pd.read_csv(self.out / "snapshots.csv.gz")
+        """The run's snapshots as a pandas DataFrame (rundir.read_snapshots)."""
+        from model import rundir
+        return rundir.read_snapshots(self.out)
 
     def picture(self):
         """Show final.png of the run in a window; draw the final chain from final.csv if

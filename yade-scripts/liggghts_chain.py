@@ -7,7 +7,7 @@ generated from the chain's parameters (cgs units), LIGGGHTS runs it in a
 working directory inside the run's hidden temporary directory, driven chunk
 by chunk through its standard input, and its per-step dumps (positions,
 velocities, and the pair list with the force LIGGGHTS applies) are converted
-into this project's run directory: events.csv, snapshots.csv.gz, final.csv,
+into this project's run directory: events.csv, snapshots.npy, final.csv,
 summary.json with the schema of every other engine (engine "liggghts" for
 washino/capillary/viscous, "liggghts-easo" for easo/capillary/viscous).
 How the deck is built, the conventions and what differs from the paper's
@@ -960,7 +960,7 @@ def start(params, derived, output, out, setup):
     if output.picture:
         from model.picture import final_picture as draw
     t0 = time.perf_counter()
-    with rundir.RunWriter(out) as writer:
+    with rundir.RunWriter(out, output.snapshot_format) as writer:
         work = writer.tmp / "liggghts"
         try:
             conv, info = run_chain(params, setup, writer, output.snapshot_every, work,

@@ -217,7 +217,7 @@ def start_chain(params, derived, output, out, prepared=None, watch=None):
     contact = mindlin_contact(params, derived)
     print(command.header(derived, f"YADE Hertz-Mindlin betan = {contact.betan:.6g} (restitution "
                                   f"{contact.e:.4g} at every speed)"), flush=True)
-    writer = rundir.RunWriter(out)
+    writer = rundir.RunWriter(out, output.snapshot_format)
     bridges, contact = build_mindlin_chain(
         params, derived, parameters.initial_positions(params, derived), contact=contact,
         vtk_every=output.vtk_every,

@@ -367,7 +367,7 @@ def start(params, derived, output, out, contact):
     """Build the native scene, attach the monitor and run it; the exit status."""
     print(command.header(derived, f"YADE CapillarType {YADE_LAWS[params.capillary]}, "
                                   f"tc = {contact.tc:.6g} s, en = {contact.en:.6g}"), flush=True)
-    writer = rundir.RunWriter(out)
+    writer = rundir.RunWriter(out, output.snapshot_format)
     build_scene(params, derived, parameters.initial_positions(params, derived), contact,
                 vtk_every=output.vtk_every,
                 vtk_prefix=writer.vtk_dir / "chain-" if output.vtk_every else None)

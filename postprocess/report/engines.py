@@ -47,7 +47,7 @@ def summary(df):
     dv = float(df["max_rel_diff_front_velocity"].max())
     dt = float(df["max_rel_diff_rupture_time"].max())
     return (f"In {same} of {k} chains the two engines give the same fragments and in {ident} of "
-            f"{k} byte-identical events.csv, final.csv and snapshots.csv.gz; the largest relative "
+            f"{k} byte-identical data files (events.csv, final.csv and the snapshots); the largest relative "
             f"difference of a front velocity is {dv:.3g} and of a rupture time {dt:.3g}. The fast "
             f"engine is {df['speedup'].min():.0f} to {df['speedup'].max():.0f} times faster, which "
             "is why every sweep of this report runs on it.")
