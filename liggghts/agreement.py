@@ -5,7 +5,7 @@ YADE plugin): the figure-1b alphas, both end rules.
                                            [--out results/liggghts_agreement.csv]
 
 For every (alpha, end rule) it runs liggghts/liggghts_chain.py --liggghts-model bagheri
-(on each number of MPI ranks) and fast-engine/fast_chain.py with the same options, and
+(on each number of MPI ranks) and fast_engine/fast_chain.py with the same options, and
 compares: fragments, the bridges that ruptured and their times, every front time of
 every eps (events.csv), how and when the run ended. One CSV row per comparison; a
 table on stdout. `make liggghts-agreement` runs it; tests/test_liggghts_bagheri.py
@@ -26,9 +26,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bootstrap: layout.py
 import layout  # noqa: E402
 
-import rundir  # noqa: E402
+from model import rundir  # noqa: E402
 
-import build  # noqa: E402
+from liggghts import build  # noqa: E402
 
 PY = "/usr/bin/python3"
 ALPHAS = (1.15, 1.2, 1.25, 1.5, 2.0, 2.5, 3.0)
@@ -120,7 +120,7 @@ def main(argv=None):
         for alpha, end in tqdm(cases, desc="alpha x end rule", file=sys.stderr, ascii=True):
             opts = ["--n", str(n), "--alpha", repr(alpha), "--end", end]
             fast = work / f"fast-{alpha:g}-{end}"
-            run([PY, str(layout.ROOT / "fast-engine" / "fast_chain.py"), *opts, "--out", str(fast)])
+            run([PY, str(layout.ROOT / "fast_engine" / "fast_chain.py"), *opts, "--out", str(fast)])
             for r in ranks:
                 lig = work / f"lig-{alpha:g}-{end}-{r}"
                 t0 = time.perf_counter()

@@ -8,16 +8,17 @@ same order of operations. The options the headers cannot honour are refused.
 """
 import dataclasses
 
-import parameters
 from errors import ParameterError
+from model import parameters
 
-import build
-from laws import time_limit_step
+from . import build
+from .laws import time_limit_step
 
 MODEL = "bagheri"
 ENGINE = "liggghts-bagheri"
 PAIR_STYLE = "pair_style gran model hertz/brilliantov tangential no_history cohesion bagheri"
 # the laws and rupture distances the cohesion model has, and the settings that select them
+# (the engine record's allowed values; tests/test_liggghts_bagheri.py keeps them equal)
 LAW_SETTINGS = {"bagheri": (), "willett-analytic": ("willettAnalytic", "on"),
                 "rabinovich": ("rabinovich", "on")}
 RUPTURE_SETTINGS = {"willett": (), "lian": ("ruptureLian", "on")}
@@ -55,20 +56,9 @@ def settings_of(params, preform_gap):
 
 
 def check(params, output, ranks):
-    """ParameterError for an option the project's LIGGGHTS models cannot honour."""
-    if params.capillary not in LAW_SETTINGS:
-        raise ParameterError("--capillary", f"{params.capillary}: cohesion bagheri implements "
-                             "the Bagheri, Willett (analytic) and Rabinovich laws",
-                             ", ".join(LAW_SETTINGS))
-    if params.rupture not in RUPTURE_SETTINGS:
-        raise ParameterError("--rupture", f"{params.rupture}: cohesion bagheri breaks bridges "
-                             "at Willett's or Lian's distance", ", ".join(RUPTURE_SETTINGS))
-    if params.positions != "absolute":
-        raise ParameterError("--positions", f"{params.positions}: LIGGGHTS integrates absolute "
-                             "positions", "absolute")
-    if output.vtk_every:
-        raise ParameterError("--vtk-every", "this engine writes no VTK files",
-                             "0 (use the yade engine for ParaView output)")
+    """ParameterError for what the engine record (model/engines.py, which refuses the laws,
+    rupture distances and options the models do not have) cannot say: LIGGGHTS's range of
+    the Poisson ratio and the MPI ranks."""
     if params.poisson < 0:
         raise ParameterError("--poisson", f"{params.poisson!r}: LIGGGHTS requires "
                              "0 <= poissonsRatio <= 0.5", "0 <= nu < 0.5")

@@ -13,18 +13,15 @@ import math
 import numpy as np
 
 import chain_energy
-import fragments
-import outcome
-import parameters
 from errors import NumericalError
+from model import chain_rules, fragments, outcome, parameters
 
-import laws
-from laws import CM, DYN
-from dumps import bridge_table, chain_pairs
-from process import LiggghtsError
+from . import laws
+from .dumps import bridge_table, chain_pairs
+from .laws import CM, DYN
+from .process import LiggghtsError
 
-KIND_ORDER = {"cut": 0, "rupture": 1, "reform": 2, "front": 3, "contact_start": 4,
-              "contact_end": 4}
+KIND_ORDER = chain_rules.EVENT_RANK
 
 
 def lost_atoms_message(step, dt):
@@ -98,13 +95,13 @@ class Converter:
 
     def _guard(self, steps, X, S):
         bad = ~np.all(np.isfinite(X), axis=1)
-        over = np.any(-S > parameters.OVERLAP_LIMIT * self.s.R, axis=1)
+        over = np.any(chain_rules.guard_violated(S, chain_rules.OVERLAP_LIMIT * self.s.R), axis=1)
         rows = np.nonzero(bad | over)[0]
         if rows.size:
             r = rows[0]
             k = int(steps[r])
             overlap = None if bad[r] else float(-S[r].min()) / CM
-            raise NumericalError(parameters.guard_message(k, k * self.s.dt, self.s.dt, overlap))
+            raise NumericalError(chain_rules.guard_message(k, k * self.s.dt, self.s.dt, overlap))
 
     def _first(self, step, x, fa, exists, F, S):
         if step != 0:
@@ -176,10 +173,8 @@ class Converter:
         events = []
         gone = ex[:-1] & ~ex[1:]
         for r, b in zip(*np.nonzero(gone)):
-            s0, s1 = SS[r, b], SS[r + 1, b]
-            frac = (self.s.S_r - s0) / (s1 - s0) if s1 > s0 else 1.0
             k = int(steps[r])
-            tr = (k - 1 + min(max(frac, 0.0), 1.0)) * dt
+            tr = chain_rules.rupture_time(k, dt, SS[r, b], SS[r + 1, b], self.s.S_r)
             events.append((k, tr, "rupture", b, None, X[r]))
             if not math.isfinite(self.rupture_t[b]):
                 self.rupture_t[b] = tr
@@ -194,8 +189,7 @@ class Converter:
         # front: the first step at which the force LIGGGHTS applies leaves F0 by > eps
         if not self.reached.all():
             with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = F / self.F0
-            dev = np.abs(ratio - 1.0) if self.two_sided else np.abs(ratio) - 1.0
+                dev = chain_rules.front_deviation(F, self.F0, self.two_sided)
             for e, eps in enumerate(self.eps):
                 hit = (dev > eps) & ~self.reached[e]
                 cols = np.nonzero(hit.any(axis=0))[0]
@@ -270,7 +264,7 @@ class BagheriConverter:
         self.reached = np.zeros((self.eps.size, n - 1), dtype=bool)
         self.front_t = np.full((self.eps.size, n - 1), np.nan)
         self.rupture_t = np.full(n - 1, np.nan)
-        self.overlap_limit = parameters.OVERLAP_LIMIT * params.radius
+        self.overlap_limit = chain_rules.OVERLAP_LIMIT * params.radius
         self.last_step = -1
         self.intact = self.S = self.contact = self.F0 = None
         self.n_reformed = self.n_ruptures = 0
@@ -300,7 +294,7 @@ class BagheriConverter:
             raise LiggghtsError(f"dumps skip steps between {self.last_step} and {steps[-1]}")
         self.states_seen.update(np.unique(state[listed]).astype(int).tolist())
         intact = listed & (state == self.INTACT)
-        S = (X[:, 1:] - X[:, :-1]) - self.two_r     # the gaps as the engines compute them
+        S = chain_rules.gap(X[:, :-1], X[:, 1:], self.two_r)  # as every engine computes them
         contact = S <= 0
         self._guard(steps, X, S)
         if self.last_step < 0:
@@ -321,13 +315,13 @@ class BagheriConverter:
 
     def _guard(self, steps, X, S):
         bad = ~np.all(np.isfinite(X), axis=1)
-        over = np.any(-S > self.overlap_limit, axis=1)
+        over = np.any(chain_rules.guard_violated(S, self.overlap_limit), axis=1)
         rows = np.nonzero(bad | over)[0]
         if rows.size:
             r = rows[0]
             k = int(steps[r])
             overlap = None if bad[r] else float(-S[r].min())
-            raise NumericalError(parameters.guard_message(k, k * self.s.dt, self.s.dt, overlap))
+            raise NumericalError(chain_rules.guard_message(k, k * self.s.dt, self.s.dt, overlap))
 
     def lost(self, step):
         """LIGGGHTS lost atoms at `step` (after every earlier step passed the guards)."""
@@ -396,8 +390,7 @@ class BagheriConverter:
         events = []
         for r, b in zip(*np.nonzero(ex[:-1] & ~ex[1:])):
             k = int(steps[r])
-            s0, s1 = SS[r, b], SS[r + 1, b]
-            tr = (k - 1 + (s_r - s0) / (s1 - s0)) * dt if k > 0 else 0.0
+            tr = chain_rules.rupture_time(k, dt, SS[r, b], SS[r + 1, b], s_r)
             events.append((k, tr, "rupture", b, None, X[r]))
             if not math.isfinite(self.rupture_t[b]):
                 self.rupture_t[b] = tr
@@ -408,8 +401,7 @@ class BagheriConverter:
             self.n_reformed += 1
         if not self.reached.all():  # the front: the capillary force leaves F0 by > eps
             with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = fcap / self.F0
-            dev = np.abs(ratio - 1.0) if self.two_sided else np.abs(ratio) - 1.0
+                dev = chain_rules.front_deviation(fcap, self.F0, self.two_sided)
             dev = np.where(fcap != self.F0, dev, -np.inf)
             for e, eps in enumerate(self.eps):
                 hit = (dev > eps) & ~self.reached[e]

@@ -5,8 +5,8 @@ and this project's models (cohesion bagheri, normal hertz/brilliantov; SI
 units, bagheri.Setup). docs/liggghts.md explains every line. A run sends
 the setup deck once, then chunk_commands() chunk by chunk.
 """
-from bagheri import PAIR_STYLE as BAGHERI_PAIR_STYLE
-from laws import CM, COHESION, TOUCH_OVERLAP
+from .bagheri import PAIR_STYLE as BAGHERI_PAIR_STYLE
+from .laws import CM, COHESION, TOUCH_OVERLAP
 
 MIN_SEPARATION_RATIO = 1.01   # only the viscous force uses it; the viscosity is 0
 SKIN_RADII = 0.2              # neighbour skin in radii

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
-from process import LiggghtsError
+from .process import LiggghtsError
 
 
 class Lost(LiggghtsError):

@@ -12,8 +12,8 @@ import numpy as np
 
 import capillary
 import hertz
-import parameters
 from errors import ParameterError
+from model import parameters
 
 MODELS = ("washino", "easo")
 COHESION = {"washino": "washino/capillary/viscous", "easo": "easo/capillary/viscous"}
@@ -126,9 +126,6 @@ def bridge_liquid(model, V_cm3, R):
 
 def prepare(params, derived, output, model):
     """The Setup of a run (ParameterError for input LIGGGHTS cannot run)."""
-    if output.vtk_every:
-        raise ParameterError("--vtk-every", "this engine writes no VTK files",
-                             "0 (use the yade engine for ParaView output)")
     if params.poisson < 0:
         raise ParameterError("--poisson", f"{params.poisson!r}: LIGGGHTS requires "
                              "0 <= poissonsRatio <= 0.5", "0 <= nu < 0.5")

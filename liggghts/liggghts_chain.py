@@ -29,24 +29,17 @@ import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
 import numpy as np  # noqa: E402
 
-import command  # noqa: E402
-import options  # noqa: E402
-import outcome  # noqa: E402
-import provenance  # noqa: E402
-import rundir  # noqa: E402
 from errors import NumericalError, ParameterError  # noqa: E402
+from model import command, engines, options, outcome, provenance, rundir  # noqa: E402
 
-import bagheri  # noqa: E402
-import build  # noqa: E402
-import deck  # noqa: E402
-import dumps  # noqa: E402
-import laws  # noqa: E402
-import record  # noqa: E402
-from convert import BagheriConverter, Converter, lost_atoms_message  # noqa: E402
-from process import CHUNK_TIMEOUT, SETUP_TIMEOUT, Liggghts, LiggghtsError, LostAtoms  # noqa: E402
+from liggghts import bagheri, build, deck, dumps, laws, record  # noqa: E402
+from liggghts.convert import BagheriConverter, Converter, lost_atoms_message  # noqa: E402
+from liggghts.process import (CHUNK_TIMEOUT, SETUP_TIMEOUT, Liggghts, LiggghtsError,  # noqa: E402
+                              LostAtoms)
 
 LIGGGHTS = record.LIGGGHTS    # Debian's binary, for LIGGGHTS's own models
-PROG = "/usr/bin/python3 liggghts/liggghts_chain.py"
+SCRIPT = "liggghts/liggghts_chain.py"
+PROG = f"/usr/bin/python3 {SCRIPT}"
 DESCRIPTION = ("The cascade-crack chain run by LIGGGHTS 3.8.0 and converted into a run "
                "directory. --liggghts-model washino or easo: LIGGGHTS's own models (pair gran, "
                "model hertz, cgs units; --capillary must be rabinovich and --rupture lian, "
@@ -54,108 +47,60 @@ DESCRIPTION = ("The cascade-crack chain run by LIGGGHTS 3.8.0 and converted into
                "project's models compiled into LIGGGHTS (cohesion bagheri, model "
                "hertz/brilliantov, SI units; make liggghts-bagheri builds it), the options of "
                "chain.py with --capillary bagheri|willett-analytic|rabinovich and --rupture "
-               "willett|lian.")
+               "willett|lian, and --liggghts-ranks N (MPI ranks, mpirun -np N; default 1).")
 MODELS = laws.MODELS + (bagheri.MODEL,)
-DEFAULT_MODEL = "washino"
 ENGINE_OF = {"washino": "liggghts", "easo": "liggghts-easo", bagheri.MODEL: bagheri.ENGINE}
 LINES_PER_CHUNK = 200_000     # dumped atom lines per chunk of steps
-EXTRA = {"--liggghts-model": ("MODEL", "LIGGGHTS contact models: washino "
-                              "(washino/capillary/viscous, Rabinovich force, default), easo "
-                              "(easo/capillary/viscous, Soulie force) or bagheri (this "
-                              "project's cohesion bagheri and hertz/brilliantov)"),
-         "--liggghts-ranks": ("N", "MPI ranks of a bagheri run (mpirun -np N, default 1)")}
+RANKS = "--liggghts-ranks"    # not a chain option: how a bagheri run is spread over MPI ranks
 
 
 # --- input ----------------------------------------------------------------------------------
 
-def split_extra(argv):
-    """({option: value} of EXTRA, the other arguments); ParameterError for a missing value."""
+def split_ranks(argv):
+    """(ranks or None if not given, the other arguments); ParameterError for a bad value."""
     argv = [str(a) for a in argv]
-    found, rest, i = {}, [], 0
+    ranks, rest, i = None, [], 0
     while i < len(argv):
         a = argv[i]
-        name = next((o for o in EXTRA if a == o or a.startswith(o + "=")), None)
-        if name is None:
-            rest.append(a)
-        elif "=" in a:
-            found[name] = a.split("=", 1)[1]
-        elif i + 1 < len(argv) and not argv[i + 1].startswith("--"):
-            found[name] = argv[i + 1]
-            i += 1
+        if a == RANKS or a.startswith(RANKS + "="):
+            if "=" in a:
+                text = a.split("=", 1)[1]
+            elif i + 1 < len(argv) and not argv[i + 1].startswith("--"):
+                text = argv[i + 1]
+                i += 1
+            else:
+                raise ParameterError(RANKS, "needs a value", "1, 2, ...")
+            try:
+                ranks = int(text)
+            except ValueError:
+                raise ParameterError(RANKS, f"{text!r} is not an integer", "1, 2, ...") from None
         else:
-            raise ParameterError(name, "needs a value", _valid(name))
+            rest.append(a)
         i += 1
-    return found, rest
+    return ranks, rest
 
 
-def _valid(name):
-    return ", ".join(MODELS) if name == "--liggghts-model" else "1, 2, ..."
-
-
-def split_model(argv):
-    """(model, ranks, the other arguments); ParameterError for a bad value."""
-    found, rest = split_extra(argv)
-    model = found.get("--liggghts-model", DEFAULT_MODEL)
-    if model not in MODELS:
-        raise ParameterError("--liggghts-model", f"unknown model {model!r}", ", ".join(MODELS))
-    text = found.get("--liggghts-ranks", "1")
-    try:
-        ranks = int(text)
-    except ValueError:
-        raise ParameterError("--liggghts-ranks", f"{text!r} is not an integer", "1, 2, ...") from None
-    if "--liggghts-ranks" in found and model != bagheri.MODEL:
-        raise ParameterError("--liggghts-ranks", f"{model} runs on one processor (its chain "
-                             "deck is serial)", "1, or --liggghts-model bagheri")
-    return model, ranks, rest
-
-
-def peek_model(argv):
-    """The model named on the command line (the default if none or invalid: parse reports it)."""
-    try:
-        return split_model(argv)[0]
-    except ParameterError:
-        return DEFAULT_MODEL
-
-
-def _given(argv, prefix):
-    return any(a.startswith(prefix) for a in argv)  # argparse accepts prefixes
+def check_ranks(params, output, model, ranks):
+    """ParameterError if the ranks (None: not given) do not fit the model; the ranks to use."""
+    if model != bagheri.MODEL:
+        if ranks is not None:
+            raise ParameterError(RANKS, f"{model} runs on one processor (its chain deck is "
+                                 "serial)", "no --liggghts-ranks, or --liggghts-model bagheri")
+        return 1
+    ranks = 1 if ranks is None else ranks
+    bagheri.check(params, output, ranks)
+    return ranks
 
 
 def parse(argv, environ=os.environ):
-    """(ChainParams, OutputOptions, model, ranks) for a LIGGGHTS run; ParameterError for bad
-    input.
-
-    LIGGGHTS's own models: --capillary defaults to (and must be) rabinovich,
-    --rupture to (and must be) lian, and reform_bridges is always true (what they
-    do). bagheri: the options of chain.py, refused where the models cannot honour
-    them (bagheri.check).
-    """
-    argv = [str(a) for a in argv]
-    if "-h" in argv or "--help" in argv:
-        parser = options.build_parser(PROG, DESCRIPTION)
-        for name, (metavar, text) in EXTRA.items():
-            parser.add_argument(name, metavar=metavar, help=text)
-        parser.parse_args(argv)  # prints the help and exits 0
-    model, ranks, rest = split_model(argv)
-    if model == bagheri.MODEL:
-        params, output = options.parse_args(rest, PROG, DESCRIPTION, environ)
-        bagheri.check(params, output, ranks)
-        return params, output, model, ranks
-    if not _given(rest, "--cap"):
-        rest = ["--capillary", "rabinovich"] + rest
-    if not _given(rest, "--rup"):
-        rest = ["--rupture", "lian"] + rest
-    params, output = options.parse_args(rest, PROG, DESCRIPTION, environ)
-    if params.capillary != "rabinovich":
-        raise ParameterError("--capillary", f"{params.capillary}: LIGGGHTS applies its own law "
-                             f"(washino: Rabinovich 2005, easo: Soulie 2006)", "rabinovich")
-    if params.rupture != "lian":
-        raise ParameterError("--rupture", f"{params.rupture}: LIGGGHTS forms and breaks bridges "
-                             "at Lian's distance (1 + theta/2) V^(1/3)", "lian")
-    if params.positions != "absolute":
-        raise ParameterError("--positions", f"{params.positions}: LIGGGHTS integrates absolute "
-                             "positions", "absolute")
-    return dataclasses.replace(params, reform_bridges=True), output, model, ranks
+    """(ChainParams, OutputOptions, model, ranks) of a LIGGGHTS command line; ParameterError
+    for bad input. What each model can run is its engine record's (model/engines.py);
+    bagheri.check adds what a record cannot say (the ranks, LIGGGHTS's Poisson range)."""
+    ranks, rest = split_ranks(argv)
+    params, output, engine = options.parse_args(rest, PROG, DESCRIPTION, environ,
+                                                family=engines.family(SCRIPT))
+    model = engine.selector[1]
+    return params, output, model, check_ranks(params, output, model, ranks)
 
 
 def prepare(params, derived, output, model, ranks=1):
@@ -296,7 +241,7 @@ def start(params, derived, output, out, setup):
     print(header_line(setup), flush=True)
     draw = command.drawer(output)
     t0 = time.perf_counter()
-    with rundir.RunWriter(out) as writer:
+    with rundir.RunWriter(out, output.snapshot_format) as writer:
         work = writer.tmp / "liggghts"
         try:
             conv, info = run_chain(params, setup, writer, output.snapshot_every, work, binary)
@@ -325,22 +270,23 @@ def start(params, derived, output, out, setup):
 
 
 def main(argv):
-    argv = [str(a) for a in argv]
+    """--liggghts-model picks the engine (model/engines.py): washino, easo or bagheri."""
     for stream in (sys.stdout, sys.stderr):  # an ASCII-only terminal gets "?" for "±"
         if hasattr(stream, "reconfigure"):
             stream.reconfigure(errors="replace")
-    chosen = {}
+    try:
+        ranks, rest = split_ranks(argv)
+    except ParameterError as exc:
+        options.fail(exc)
+        return 2
 
-    def _parse(args, _prog, _description):
-        params, output, model, ranks = parse(args)
-        chosen.update(model=model, ranks=ranks)
-        return params, output
+    def _prepare(params, derived, output, engine):
+        model = engine.selector[1]
+        return prepare(params, derived, output, model,
+                       check_ranks(params, output, model, ranks))
 
-    def _prepare(params, derived, output):
-        return prepare(params, derived, output, chosen["model"], chosen["ranks"])
-
-    return command.main(argv, PROG, DESCRIPTION, ENGINE_OF[peek_model(argv)], start,
-                        parse=_parse, prepare=_prepare)
+    return command.main(rest, PROG, DESCRIPTION, {name: start for name in ENGINE_OF.values()},
+                        prepare=_prepare)
 
 
 if __name__ == "__main__":

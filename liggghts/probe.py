@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from deck import BOX_RADII, bagheri_header, deck_header
-from laws import CM, DYN, TOUCH_OVERLAP
-from process import SETUP_TIMEOUT, Liggghts
+from .deck import BOX_RADII, bagheri_header, deck_header
+from .laws import CM, DYN, TOUCH_OVERLAP
+from .process import SETUP_TIMEOUT, Liggghts
 
 
 def _run(lines, binary, work, ranks=1, timeout=SETUP_TIMEOUT):

@@ -62,6 +62,7 @@ def mpi_environment(scratch, ranks, environ=os.environ):
         env.setdefault("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
         env.setdefault("OMPI_MCA_rmaps_base_oversubscribe", "1")
         env.setdefault("OMPI_MCA_btl", "self,vader")
+        env.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")  # 2 ranks may share a core
     return env
 
 

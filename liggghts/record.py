@@ -7,8 +7,8 @@ import math
 
 from errors import ParameterError
 
-from laws import CAPILLARY_OF, CM, COHESION, LAWS, TOUCH_OVERLAP
-from deck import pair_style
+from .deck import pair_style
+from .laws import CAPILLARY_OF, CM, COHESION, LAWS, TOUCH_OVERLAP
 
 LIGGGHTS = "/usr/bin/liggghts"
 
@@ -165,7 +165,7 @@ def bagheri_notes(params, setup, conv, info):
 
 def bagheri_info(params, setup, conv, info, manifest=None):
     """The "liggghts" block of a run on the project's models."""
-    from bagheri import MODEL, PAIR_STYLE
+    from .bagheri import MODEL, PAIR_STYLE
     return {
         "version": info.get("version"), "banner": info.get("banner"),
         "binary": setup.binary, "build_hash": setup.build_hash,

@@ -8,7 +8,6 @@ complete run directory that extract.py reads back; bad input, a missing or
 failing LIGGGHTS and a LIGGGHTS that hangs give one line and no run directory.
 """
 import dataclasses
-import gzip
 import json
 import math
 import os
@@ -17,20 +16,16 @@ import numpy as np
 import pytest
 
 import capillary
-import parameters
-import rundir
+from model import parameters, rundir
 from conftest import PY, ROOT, run_cmd
 from consistency import assert_consistent_summary
 
 pytestmark = pytest.mark.skipif(not os.access("/usr/bin/liggghts", os.X_OK),
                                 reason="Debian's liggghts is not installed (/usr/bin/liggghts)")
 
-import deck  # noqa: E402
-import dumps  # noqa: E402
-import laws  # noqa: E402
-import liggghts_chain as lc  # noqa: E402
-import probe  # noqa: E402
-from process import Liggghts  # noqa: E402
+from liggghts import deck, dumps, laws, probe  # noqa: E402
+from liggghts import liggghts_chain as lc  # noqa: E402
+from liggghts.process import Liggghts  # noqa: E402
 
 SCRIPT = ROOT / "liggghts" / "liggghts_chain.py"
 
@@ -144,11 +139,9 @@ def test_chain_events_and_snapshots(chain):
     assert (ev.kind == "reform").sum() == s["n_reformed"] == s["liggghts"]["n_reformed"]
     rup = ev[ev.kind == "rupture"]
     assert np.all((rup.t_s > (rup.step - 1) * s["dt"]) & (rup.t_s <= rup.step * s["dt"]))
-    with gzip.open(out / "snapshots.csv.gz", "rt") as f:
-        rows = [line.split(",") for line in f.read().splitlines()[1:]]
-    first = [float(r[3]) for r in rows if r[0] == "0"]
-    assert first == [i * s["spacing"] for i in range(s["n"])]  # exact, from cgs
-    assert int(rows[-1][0]) == s["steps"]
+    steps, _, x, _ = rundir.read_snapshot_arrays(out)
+    assert steps[0] == 0 and x[0].tolist() == [i * s["spacing"] for i in range(s["n"])]  # exact
+    assert int(steps[-1]) == s["steps"]
 
 
 # --- refused input and failures -------------------------------------------------------------
@@ -173,8 +166,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, args, option):
 
 
 def _with_binary(binary, tmp_path, *patch):
-    code = "\n".join(["import sys", "sys.path.insert(0, 'liggghts')",
-                      "import liggghts_chain as lc", "import process",
+    code = "\n".join(["import sys", "import layout", "from liggghts import liggghts_chain as lc",
                       f"lc.LIGGGHTS = {str(binary)!r}", *patch,
                       f"sys.exit(lc.main(['--n', '5', '--out', {str(tmp_path / 'run')!r}]))"])
     return run_cmd([PY, "-c", code], timeout=120)
@@ -228,8 +220,8 @@ def test_chunks_do_not_change_the_run(tmp_path):
     outs = []
     for lines in (10 ** 7, 1600):  # one chunk; 200 steps a chunk
         out = tmp_path / f"run{lines}"
-        code = "\n".join(["import sys", "sys.path.insert(0, 'liggghts')",
-                          "import liggghts_chain as lc", f"lc.LINES_PER_CHUNK = {lines}",
+        code = "\n".join(["import sys", "import layout",
+                          "from liggghts import liggghts_chain as lc", f"lc.LINES_PER_CHUNK = {lines}",
                           f"sys.exit(lc.main(['--n', '8', '--end', 'settled', '--out', "
                           f"{str(out)!r}]))"])
         proc = run_cmd([PY, "-c", code], timeout=120)

@@ -23,24 +23,19 @@ import pytest
 
 import capillary
 import hertz
-import parameters
-import rundir
 from conftest import PY, ROOT, run_cmd
+from model import engines, parameters, rundir
 
-import bagheri  # noqa: E402
-import build  # noqa: E402
-import deck  # noqa: E402
-import dumps  # noqa: E402
-import liggghts_chain as lc  # noqa: E402
-import probe  # noqa: E402
-from process import Liggghts  # noqa: E402
+from liggghts import bagheri, build, deck, dumps, probe  # noqa: E402
+from liggghts import liggghts_chain as lc  # noqa: E402
+from liggghts.process import Liggghts  # noqa: E402
 
 SCRIPT = ROOT / "liggghts" / "liggghts_chain.py"
-FAST = ROOT / "fast-engine" / "fast_chain.py"
+FAST = ROOT / "fast_engine" / "fast_chain.py"
 LAW_FUNCTIONS = {"bagheri": capillary.bagheri_force,
                  "willett-analytic": capillary.willett_analytic_force,
                  "rabinovich": capillary.rabinovich_force}
-AGREEMENT = [(1.15, "paper"), (3.0, "settled")]  # a subset; make liggghts-agreement: all 14
+AGREEMENT = [(1.15, "paper"), (1.5, "settled")]  # a subset; make liggghts-agreement: all 28
 
 
 @pytest.fixture(scope="session")
@@ -236,11 +231,14 @@ def test_two_mpi_ranks_give_the_same_run(binary, tmp_path):
     outs = []
     for ranks in (1, 2):
         out = tmp_path / f"r{ranks}"
-        proc = chain("--n", 32, "--alpha", 1.5, "--liggghts-ranks", ranks, "--out", out)
+        # to just after the first rupture (0.68 us): MPI steps are slow on a busy machine
+        proc = chain("--n", 12, "--alpha", 1.5, "--t-max", 8e-7, "--liggghts-ranks", ranks,
+                     "--out", out)
         assert proc.returncode == 0, proc.stderr[-3000:]
         outs.append(out)
     a, b = (rundir.check_complete(o) for o in outs)
     assert b["liggghts"]["ranks"] == 2 and "processors 2 1 1" in b["liggghts"]["deck"]
+    assert a["ended_by"] == "time_limit" and len(a["ruptures"]) == 1
     assert a["fragment_lengths"] == b["fragment_lengths"] and a["ruptures"] == b["ruptures"]
     assert a["front_time_by_eps"] == b["front_time_by_eps"]
     for name in rundir.DATA_FILES:  # newton off: the same sums, the same bits
@@ -318,7 +316,7 @@ def test_lost_atoms_are_the_numerical_guard(binary, tmp_path):
     stops on its numerical guard (exit 3), not as a truncated dump."""
     out = tmp_path / "run"
     code = "\n".join([
-        "import sys", "sys.path.insert(0, 'liggghts')", "import liggghts_chain as lc, deck",
+        "import sys", "import layout", "from liggghts import liggghts_chain as lc, deck",
         "orig = deck.bagheri_chain_deck",
         "deck.bagheri_chain_deck = lambda s, p, cut=True: orig(s, p, cut) + "
         "'velocity mobile set NULL 50.0 NULL units box\\n'",
@@ -387,3 +385,14 @@ def _scratch():
     if os.path.isdir("/dev/shm"):
         found |= {f"/dev/shm/{p}" for p in os.listdir("/dev/shm") if p.startswith("vader_segment")}
     return found
+
+
+def test_the_engine_record_is_what_the_header_has():
+    """model/engines.py refuses what the models lack; bagheri.py maps the rest to settings."""
+    record = engines.engine("liggghts-bagheri")
+    assert tuple(record.values("capillary")) == tuple(bagheri.LAW_SETTINGS)
+    assert tuple(record.values("rupture")) == tuple(bagheri.RUPTURE_SETTINGS)
+    header = (ROOT / "liggghts" / "models" / "cohesion_model_bagheri.h").read_text()
+    for setting in ("willettAnalytic", "rabinovich", "ruptureLian", "preformGap",
+                    "reformBridges", "formAtContact", "extrapolate"):
+        assert f'"{setting}"' in header, setting

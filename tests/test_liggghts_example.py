@@ -13,7 +13,7 @@ import pytest
 
 from conftest import PY, ROOT, run_cmd
 
-import build  # noqa: E402
+from liggghts import build  # noqa: E402
 
 RUNNER = ROOT / "liggghts" / "examples" / "wet_agglomerate.py"
 DECK = ROOT / "liggghts" / "examples" / "in.wet_agglomerate"

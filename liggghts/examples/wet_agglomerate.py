@@ -33,10 +33,10 @@ import layout  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-import rundir  # noqa: E402
+from model import rundir  # noqa: E402
 
-import build  # noqa: E402
-from process import Liggghts, LiggghtsError  # noqa: E402
+from liggghts import build  # noqa: E402
+from liggghts.process import Liggghts, LiggghtsError  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 DECK = HERE / "in.wet_agglomerate"
