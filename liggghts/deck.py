@@ -199,7 +199,7 @@ def bagheri_chunk_commands(index, steps):
     of the pair's history); chunks after the first with `pre no` (chunk_commands)."""
     return "\n".join([
         f"dump da all custom 1 a_{index}.txt id x vx fx",
-        f'dump_modify da format "%d %.17g %.17g %.17g" sort id',
+        'dump_modify da format "%d %.17g %.17g %.17g" sort id',
         f"dump dp all local 1 p_{index}.txt c_pl[1] c_pl[2] c_pl[4] c_pl[7] c_pl[8]",
         'dump_modify dp format "%.17g %.17g %.17g %.17g %.17g"',
         f"run {steps}" + ("" if index == 0 else " pre no post no"),

@@ -17,7 +17,6 @@ Exit status: 0 done, 1 LIGGGHTS missing or output failed, 2 bad input (one
 line on stderr, nothing written), 3 LIGGGHTS failed, timed out or a
 numerical guard stopped the run (no run directory), 128 + N on signal N.
 """
-import dataclasses
 import os
 import shutil
 import sys
