@@ -21,6 +21,7 @@ CHUNK_TIMEOUT = 600.0         # s of wall time for one chunk
 EXIT_TIMEOUT = 30.0
 MPI_STOP_TIMEOUT = 5.0      # s for mpirun to end its ranks after SIGTERM
 MPIRUN = "mpirun"
+SCRATCH_PREFIX = "cascade-mpi-"  # + pid: OpenMPI's session files of one run (Liggghts)
 # LIGGGHTS's fatal error when atoms leave the box (boundary f): the integration blew up
 LOST = re.compile(r"Lost atoms", re.I)
 
@@ -86,6 +87,32 @@ def session_members(sid):
     return found
 
 
+def clean_scratch(base=None):
+    """Remove the scratch directories of LIGGGHTS runs whose Python process is dead."""
+    base = Path(base or tempfile.gettempdir())
+    for path in base.glob(f"{SCRATCH_PREFIX}*"):
+        try:
+            pid = int(path.name[len(SCRATCH_PREFIX):].split("-", 1)[0])
+        except ValueError:
+            continue
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            shutil.rmtree(path, ignore_errors=True)
+        except PermissionError:
+            pass
+
+
+def _die_with_parent():
+    """In the child before exec: SIGKILL it when the Python process that started it dies,
+    even by kill -9 (Linux prctl PR_SET_PDEATHSIG), so that no LIGGGHTS outlives its run."""
+    try:
+        import ctypes
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 class Liggghts:
     """One LIGGGHTS run in `work`, fed through its standard input (module docstring)."""
 
@@ -97,15 +124,17 @@ class Liggghts:
         self.marks = 0
         self.started = time.perf_counter()
         self.ranks = ranks
-        # short (UNIX socket paths), private, removed by close()
-        self.scratch = tempfile.mkdtemp(prefix="cascade-mpi-")
+        # short (UNIX socket paths), private, removed by close(); named by our pid, so that
+        # the scratch of a run killed with -9 is removed by the next run (clean_scratch)
+        clean_scratch()
+        self.scratch = tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-")
         try:
             argv = mpi_command(binary, ranks) + ["-echo", "none", "-screen", "none",
                                                  "-log", str(self.log), "-nocite"]
             self.proc = subprocess.Popen(
                 argv, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self.err,
                 cwd=self.work, text=True, env=mpi_environment(self.scratch, ranks),
-                start_new_session=True)
+                start_new_session=True, preexec_fn=_die_with_parent)
         except (OSError, LiggghtsError) as exc:
             self.err.close()
             shutil.rmtree(self.scratch, ignore_errors=True)

@@ -396,3 +396,26 @@ def test_the_engine_record_is_what_the_header_has():
     for setting in ("willettAnalytic", "rabinovich", "ruptureLian", "preformGap",
                     "reformBridges", "formAtContact", "extrapolate"):
         assert f'"{setting}"' in header, setting
+
+
+def test_kill_9_leaves_no_liggghts_running(binary, tmp_path):
+    """kill -9 of the Python process: LIGGGHTS (mpirun and its ranks) die with it
+    (PR_SET_PDEATHSIG), and the next LIGGGHTS run removes the dead run's MPI scratch."""
+    out = tmp_path / "run"
+    proc = subprocess.Popen([PY, str(SCRIPT), "--liggghts-model", "bagheri", "--n", "64",
+                             "--end", "settled", "--liggghts-ranks", "2", "--t-max", "1e-3",
+                             "--max-work", "1e12", "--out", str(out)], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while not any(tmp_path.glob(".run.tmp-*/liggghts/a_*.txt")):
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.05)
+    proc.kill()
+    proc.wait()
+    deadline = time.monotonic() + 10
+    while _ours(str(tmp_path)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _ours(str(tmp_path)) == []
+    scratch = f"/tmp/cascade-mpi-{proc.pid}-"
+    probe.bagheri_probe(*setup_of(), [1e-7], binary)  # any LIGGGHTS run cleans up
+    assert not [p for p in os.listdir("/tmp") if f"/tmp/{p}".startswith(scratch)]
