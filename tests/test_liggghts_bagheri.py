@@ -304,9 +304,10 @@ def test_missing_build_exits_1_and_writes_nothing(tmp_path):
 
 
 def test_ascii_terminal(binary, tmp_path):
-    proc = chain("--n", 8, "--alpha", 1.5, "--out", tmp_path / "run",
+    proc = chain("--n", 8, "--alpha", 1.5, "--t-max", 2e-7, "--out", tmp_path / "run",
                  env={"PYTHONIOENCODING": "ascii", "LC_ALL": "C"})
     assert proc.returncode == 0, proc.stderr[-2000:]
+    assert " ? " in proc.stdout  # the "±" of the front's slope, replaced
     rundir.check_complete(tmp_path / "run")
 
 
