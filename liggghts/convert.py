@@ -251,7 +251,7 @@ class BagheriConverter:
     forces saw, v(t_k - dt/2) = v(t_k) - (dt/2) f/m (one rounding).
     """
 
-    INTACT, CUT = 1, 3
+    INTACT = 1  # bridgeState of an intact bridge (cohesion_model_bagheri.h)
 
     def __init__(self, params, setup, writer, snapshot_every):
         self.p, self.s, self.writer, self.every = params, setup, writer, snapshot_every
@@ -353,7 +353,8 @@ class BagheriConverter:
                    "bridge_force_expected_N": float(expected[1]),
                    "max_rel_bridge_force_error": float(np.max(rel, initial=0.0)),
                    "n_bridges": int(intact.sum()),
-                   "cut_state": int(state[0]) if listed[0] else self.CUT}
+                   # bridge 1's state as LIGGGHTS lists it (None: not listed, no force)
+                   "cut_state": int(state[0]) if listed[0] else None}
         self.intact, self.S = intact.copy(), S.copy()
         self.contact = np.zeros(nb, dtype=bool)  # contacts from step 0 on are events
         self.writer.event(0, 0.0, "cut", 1, None, x[0], x[1])

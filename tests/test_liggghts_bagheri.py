@@ -217,7 +217,7 @@ def test_chain_summary_records_what_ran(pair, binary):
     assert "hertz/brilliantov" in lg["deck"] and "units si" in lg["deck"]
     t0 = lg["t0_check"]
     assert t0["max_abs_interior_net_force_N"] == 0.0 and t0["n_bridges"] == 30
-    assert t0["max_rel_bridge_force_error"] < 1e-12 and t0["cut_state"] == 3
+    assert t0["max_rel_bridge_force_error"] < 1e-12 and t0["cut_state"] is None
     # 0: a broken pair whose history LIGGGHTS dropped (apart beyond its neighbour distance)
     assert 1 in lg["bridge_states_seen"] and set(lg["bridge_states_seen"]) <= {0, 1, 2, 3}
     proc = run_cmd([PY, str(ROOT / "postprocess" / "extract.py"), str(lig)])
