@@ -26,7 +26,7 @@ import hertz
 from conftest import PY, ROOT, run_cmd
 from model import engines, parameters, rundir
 
-from liggghts import bagheri, build, deck, dumps, probe  # noqa: E402
+from liggghts import agreement, bagheri, build, deck, dumps, probe  # noqa: E402
 from liggghts import liggghts_chain as lc  # noqa: E402
 from liggghts.process import Liggghts  # noqa: E402
 
@@ -35,7 +35,8 @@ FAST = ROOT / "fast_engine" / "fast_chain.py"
 LAW_FUNCTIONS = {"bagheri": capillary.bagheri_force,
                  "willett-analytic": capillary.willett_analytic_force,
                  "rabinovich": capillary.rabinovich_force}
-AGREEMENT = [(1.15, "paper"), (1.5, "settled")]  # a subset; make liggghts-agreement: all 28
+# a subset (make liggghts-agreement: the 28 of figure 1b), and re-formed bridges
+AGREEMENT = [(1.15, "paper", ()), (1.5, "settled", ()), (1.2, "paper", ("--reform-bridges",))]
 
 
 @pytest.fixture(scope="session")
@@ -156,33 +157,12 @@ def test_restitution_is_hertz_restitution(binary, v):
 
 # --- the chain ------------------------------------------------------------------------------
 
-def _events(out):
-    ev = rundir.read_events(out)
-    front = {(int(r.bridge), float(r.eps)): float(r.t_s) for r in ev.itertuples()
-             if r.kind == "front"}
-    return ev, front
-
-
-def compare_with_fast(lig, fast):
-    """The agreement figures of two run directories: (fragments equal, ruptures equal by
-    bridge, largest relative rupture time difference, largest relative front time
-    difference, number of front times compared)."""
-    a, b = rundir.check_complete(lig), rundir.check_complete(fast)
-    rup_a, rup_b = dict((k, t) for k, t in a["ruptures"]), dict((k, t) for k, t in b["ruptures"])
-    d_rup = max((abs(rup_a[k] / rup_b[k] - 1) for k in rup_b if k in rup_a), default=0.0)
-    _, fa = _events(lig)
-    _, fb = _events(fast)
-    keys = sorted(set(fa) & set(fb))
-    d_front = max((abs(fa[k] / fb[k] - 1) for k in keys if fb[k] > 0), default=0.0)
-    return (a["fragment_lengths"] == b["fragment_lengths"], sorted(rup_a) == sorted(rup_b),
-            d_rup, d_front, len(keys), set(fa) == set(fb))
-
-
-@pytest.fixture(scope="module", params=AGREEMENT, ids=lambda c: f"alpha{c[0]:g}-{c[1]}")
+@pytest.fixture(scope="module", params=AGREEMENT,
+                ids=lambda c: f"alpha{c[0]:g}-{c[1]}{'-reform' if c[2] else ''}")
 def pair(request, binary, tmp_path_factory):
-    alpha, end = request.param
+    alpha, end, more = request.param
     base = tmp_path_factory.mktemp(f"a{alpha:g}{end}")
-    args = ["--n", 32, "--alpha", alpha, "--end", end]
+    args = ["--n", 32, "--alpha", alpha, "--end", end, *more]
     lig = chain(*args, "--out", base / "lig")
     assert lig.returncode == 0, lig.stderr[-3000:]
     fast = run_cmd([PY, str(FAST), *map(str, args), "--out", str(base / "fast")])
@@ -192,14 +172,15 @@ def pair(request, binary, tmp_path_factory):
 
 def test_chain_agrees_with_the_plugin(pair):
     lig, fast, _ = pair
-    same_fragments, same_ruptures, d_rup, d_front, n_front, same_fronts = \
-        compare_with_fast(lig, fast)
+    r = agreement.compare(lig, fast)
+    assert r["same_fragments"], r["fragments"]
+    assert r["same_ruptures"] and r["max_rel_rupture_time_diff"] < 1e-6, r
+    assert r["front_times_equal"] == r["n_front_times"] >= 31, r   # every front time, equal
+    assert r["max_rel_front_time_diff"] == 0.0 and r["same_end"] and r["agree"], r
     a, b = rundir.read_summary(lig), rundir.read_summary(fast)
-    assert same_fragments, (a["fragment_lengths"], b["fragment_lengths"])
-    assert same_ruptures and d_rup < 1e-6, d_rup
-    assert same_fronts and n_front >= 31 and d_front < 1e-6, d_front
     assert a["ended_by"] == b["ended_by"] and a["paper_end"]["step"] == b["paper_end"]["step"]
     assert a["paper_end"]["fragment_lengths"] == b["paper_end"]["fragment_lengths"]
+    assert a["n_reformed"] == b["n_reformed"] and a["steps"] == b["steps"]
     for key in ("S_r", "F0", "contact_force", "dt", "alpha", "spacing"):
         assert a[key] == b[key], key
 
@@ -208,12 +189,15 @@ def test_chain_summary_records_what_ran(pair, binary):
     lig, _, proc = pair
     s = rundir.check_complete(lig)
     assert s["engine"] == "liggghts-bagheri"
-    assert (s["capillary"], s["rupture"], s["reform_bridges"]) == ("bagheri", "willett", False)
+    reform = s["params"]["reform_bridges"]          # as asked, and as it ran:
+    assert (s["capillary"], s["rupture"]) == ("bagheri", "willett")
+    assert s["reform_bridges"] is bool(reform)
     lg = s["liggghts"]
     assert lg["model"] == "bagheri" and lg["build_hash"] == build.inputs_hash()
     assert s["versions"]["liggghts_build"] == build.inputs_hash()
     assert build.inputs_hash() in lg["banner"] and lg["binary"] == str(binary)
-    assert "cohesion bagheri" in lg["pair_style"] and "reformBridges off" in lg["pair_style"]
+    assert "cohesion bagheri" in lg["pair_style"]
+    assert f"reformBridges {'on' if reform else 'off'}" in lg["pair_style"]
     assert "hertz/brilliantov" in lg["deck"] and "units si" in lg["deck"]
     t0 = lg["t0_check"]
     assert t0["max_abs_interior_net_force_N"] == 0.0 and t0["n_bridges"] == 30
