@@ -20,7 +20,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bootstrap: layout.py
@@ -37,7 +36,7 @@ TOLERANCE = 1e-6
 COLUMNS = ("n", "alpha", "end", "ranks", "fragments", "same_fragments", "same_ruptures",
            "n_ruptures", "max_rel_rupture_time_diff", "n_front_times", "front_times_equal",
            "max_rel_front_time_diff", "ended_by", "same_end", "steps", "steps_fast",
-           "liggghts_wall_s", "agree", "build")
+           "agree", "build")  # no wall times: the same code gives the same table
 
 
 def front_times(out):
@@ -61,8 +60,7 @@ def compare(lig, fast):
            "max_rel_rupture_time_diff": d_rup, "n_front_times": len(fb),
            "front_times_equal": sum(fa[k] == fb[k] for k in keys) if set(fa) == set(fb) else -1,
            "max_rel_front_time_diff": d_front, "ended_by": a["ended_by"], "same_end": same_end,
-           "steps": a["steps"], "steps_fast": b["steps"],
-           "liggghts_wall_s": a["wall_time_s"], "build": a["liggghts"]["build_hash"]}
+           "steps": a["steps"], "steps_fast": b["steps"], "build": a["liggghts"]["build_hash"]}
     row["agree"] = bool(row["same_fragments"] and row["same_ruptures"] and set(fa) == set(fb)
                         and d_rup < TOLERANCE and d_front < TOLERANCE)
     return row
@@ -123,12 +121,10 @@ def main(argv=None):
             run([PY, str(layout.ROOT / "fast_engine" / "fast_chain.py"), *opts, "--out", str(fast)])
             for r in ranks:
                 lig = work / f"lig-{alpha:g}-{end}-{r}"
-                t0 = time.perf_counter()
                 run([PY, str(layout.ROOT / "liggghts" / "liggghts_chain.py"), "--liggghts-model",
                      "bagheri", "--liggghts-ranks", str(r), *opts, "--out", str(lig)])
                 rows.append({"n": n, "alpha": alpha, "end": end, "ranks": r,
                              **compare(lig, fast)})
-                rows[-1]["liggghts_wall_s"] = round(time.perf_counter() - t0, 2)
     except RuntimeError as exc:
         print(f"error: run: {exc}", file=sys.stderr)
         return 1
