@@ -62,11 +62,13 @@ def drawer(output):
     return final_picture
 
 
-def main(argv, prog, description, engine, start, parse=options.parse_args, prepare=None):
+def main(argv, prog, description, engine, start, parse=options.parse_args, prepare=None,
+         derive=None):
     """Run one chain from the command line `argv`; returns the exit status (or None
     when the run goes on in YADE's GUI).
 
     parse(argv, prog, description) -> (ChainParams, OutputOptions);
+    derive(params) -> Derived (default parameters.derive);
     prepare(params, derived, output) -> anything the engine needs, may raise
     ParameterError; start(params, derived, output, out, prepared) runs the
     chain and returns the exit status.
@@ -80,7 +82,7 @@ def main(argv, prog, description, engine, start, parse=options.parse_args, prepa
         return 2
     try:
         params, output = parse(argv, prog, description)
-        derived = parameters.derive(params)
+        derived = (derive or parameters.derive)(params)
         parameters.check_work(params, derived, output.max_work)
         out = Path(output.out) if output.out else outcome.default_out(params, engine)
         parameters.check_writable(out)

@@ -326,8 +326,12 @@ _PHYSICAL = ("radius", "volume", "theta_deg", "density", "young", "poisson", "ga
              "dissipation", "alpha", "dt")
 
 
-def derive(p):
+def derive(p, table=None):
     """Derived quantities of validated ChainParams `p` (SI, Derived).
+
+    table: for --capillary young-laplace, a (2, N) gap/force table (m, N) to use
+    instead of the volume-controlled one (an engine whose bridges follow another
+    Young-Laplace curve, e.g. at a fixed suction); None: the default.
 
     Every failure becomes a one-line ParameterError naming the option the
     user gave: an arithmetic failure (overflow, a domain error), a
@@ -336,7 +340,7 @@ def derive(p):
     the request, noise that overlaps spheres, a dt above the stability limit.
     """
     try:
-        return _checked(_derive(p), p)
+        return _checked(_derive(p, table), p)
     except ParameterError as exc:
         if exc.param.lstrip("-") in _LAW_NAMES or exc.param in ("table",):
             raise _blame(p, exc.problem) from None
@@ -402,7 +406,7 @@ def check_work(params, derived, max_work):
                              "a smaller --t-max or --n, a larger --dt, or a larger --max-work")
 
 
-def _derive(p):
+def _derive(p, table=None):
     theta = math.radians(p.theta_deg)
     R = p.radius
     mass = 4.0 / 3.0 * math.pi * R ** 3 * p.density
@@ -412,8 +416,9 @@ def _derive(p):
     if not p.naive_spacing:
         spacing = exact_spacing(spacing)
     S0 = spacing - 2.0 * R
-    table = None
-    if p.capillary == "young-laplace":
+    if p.capillary != "young-laplace":
+        table = None
+    elif table is None:
         table = capillary_table(p, S_r)
         if not np.all(np.isfinite(table[1])):
             raise ParameterError("--rupture", f"{p.rupture} puts S_r = {S_r:.5g} m beyond the "

@@ -113,14 +113,16 @@ def is_run_directory(path):
     return "summary.json" in names and names <= RUN_ENTRIES
 
 
-def target_problem(path):
+def target_problem(path, replaceable=None, kind="run directory"):
     """Why a run may not be written to `path` (a string), or None if it may.
 
     A run may create a new directory, fill an empty one, or replace a run
     directory; never the working directory, this project's tree, a parent
     of either, the filesystem root, a non-directory, or a directory with
-    other content.
+    other content. Other writers of whole directories pass their own
+    `replaceable(path)` test (default is_run_directory) and `kind`.
     """
+    replaceable = is_run_directory if replaceable is None else replaceable
     try:
         target = Path(os.path.abspath(path))
         cwd = Path.cwd().resolve()
@@ -128,11 +130,11 @@ def target_problem(path):
         return f"cannot resolve {path}: {exc.strerror or exc}"
     real = target.resolve()
     if real == Path("/"):
-        return f"{path} is the filesystem root: a run directory is never that"
+        return f"{path} is the filesystem root: a {kind} is never that"
     for place in (cwd, layout.ROOT, Path.home().resolve()):
         if real == place or real in place.parents:
             return (f"{path} is {'' if real == place else 'a parent of '}{place}: "
-                    "a run directory is never that")
+                    f"a {kind} is never that")
     if real.exists() or target.is_symlink():
         if not real.is_dir():
             return f"{path} exists and is not a directory"
@@ -142,8 +144,10 @@ def target_problem(path):
             empty = not any(real.iterdir())
         except OSError as exc:
             return f"cannot read {path}: {exc.strerror or exc}"
-        if not empty and not is_run_directory(real):
-            return f"{path} holds files that are not a run's (only a run directory is replaced)"
+        if not empty and not replaceable(real):
+            return (f"{path} holds files that are not a run's (only a run directory is "
+                    "replaced)" if kind == "run directory" else
+                    f"{path} holds other files (only a {kind} is replaced)")
     return creatable_problem(real.parent)
 
 
