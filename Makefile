@@ -8,7 +8,7 @@ APT_PKGS := yade python3-numpy python3-scipy python3-pandas python3-matplotlib \
             python3-distributed python3-dask chromium ffmpeg \
             xvfb xauth imagemagick libgl1-mesa-dri liggghts
 
-# one chain:  make chain ENGINE=yade|fast|yade-native|yade-mindlin|liggghts|liggghts-easo N=32 ALPHA=1.5 OUT=runs/x ARGS="--theta-deg 20"
+# one chain:  make chain ENGINE=yade|fast|yade-native|yade-mindlin|yade-capillarity|liggghts|liggghts-easo N=32 ALPHA=1.5 OUT=runs/x ARGS="--theta-deg 20"
 ENGINE ?= fast
 N      ?= 32
 ALPHA  ?= 1.5
@@ -31,7 +31,8 @@ SWEEP_ARGS = $(if $(SWEEP),"$(SWEEP)") --engine $(ENGINE) --alphas "$(ALPHAS)" -
              $(if $(DASK_SCHEDULER),--scheduler $(DASK_SCHEDULER)) $(if $(JOBS),--jobs $(JOBS)) $(ARGS)
 
 .PHONY: help deps test run chain sweep aggregate batch-table paper figures crosscheck report \
-        report-check bench clean gui-check theory bridges-example bridges-bench
+        report-check bench clean gui-check theory bridges-example bridges-bench \
+        yade-capillary-files yade-capillary-oracle capillarity-bench
 
 help:  ## this list
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
@@ -51,7 +52,7 @@ test: deps  ## run the test suite (pytest on /usr/bin/python3; no tests = failur
 run: deps  ## the default chain in YADE: n = 32, alpha = 1.5, output in runs/, with a picture
 	$(YADE) -n -x yade-scripts/chain.py --n 32 --alpha 1.5 --picture $(ARGS)
 
-chain: deps  ## one chain on ENGINE=yade|fast|yade-native|yade-mindlin|liggghts|liggghts-easo with N, ALPHA, OUT and ARGS="--option value ..."
+chain: deps  ## one chain on ENGINE=yade|fast|yade-native|yade-mindlin|yade-capillarity|liggghts|liggghts-easo with N, ALPHA, OUT and ARGS="--option value ..."
 ifeq ($(ENGINE),yade)
 	$(YADE) -n -x yade-scripts/chain.py $(CHAIN_ARGS)
 else ifeq ($(ENGINE),fast)
@@ -60,12 +61,14 @@ else ifeq ($(ENGINE),yade-native)
 	$(YADE) -n -x yade-scripts/native_chain.py $(CHAIN_ARGS)
 else ifeq ($(ENGINE),yade-mindlin)
 	$(YADE) -n -x yade-scripts/chain.py --contact yade-mindlin $(CHAIN_ARGS)
+else ifeq ($(ENGINE),yade-capillarity)
+	$(YADE) -n -x yade-scripts/chain.py --contact yade-capillarity $(CHAIN_ARGS)
 else ifeq ($(ENGINE),liggghts)
 	$(PY) yade-scripts/liggghts_chain.py $(CHAIN_ARGS)
 else ifeq ($(ENGINE),liggghts-easo)
 	$(PY) yade-scripts/liggghts_chain.py --liggghts-model easo $(CHAIN_ARGS)
 else
-	@echo "error: ENGINE: unknown engine '$(ENGINE)' (valid: yade, fast, yade-native, yade-mindlin, liggghts, liggghts-easo)" >&2; exit 2
+	@echo "error: ENGINE: unknown engine '$(ENGINE)' (valid: yade, fast, yade-native, yade-mindlin, yade-capillarity, liggghts, liggghts-easo)" >&2; exit 2
 endif
 
 sweep: deps  ## run a parameter grid (resumable; parallel with make -jN); results/<SWEEP>.csv
@@ -102,6 +105,21 @@ bridges-example: deps  ## the 3D wet agglomerate (runs/wet-agglomerate) and its 
 
 bridges-bench: deps  ## µs per step of the 3D capillary engine vs YADE native, N = 100, 1000, 4000
 	$(YADE) -n -x bench/bridges_bench.py $(ARGS)
+
+# YADE's capillary files:  make yade-capillary-files THETA=27.5 [DIR=runs/yade-capillary-files/theta-27.5]
+# THETA and DIR reach the program as data, through the environment (never a shell): a '$'
+# or a quote in them is a character of the angle or the directory name
+unexport THETA DIR
+yade-capillary-files: export CAPFILES_THETA = $(value THETA)
+yade-capillary-files: export CAPFILES_DIR = $(value DIR)
+yade-capillary-files: deps  ## YADE capillary files M(r=1..10) + README.txt for contact angle THETA (deg) into DIR (default runs/yade-capillary-files/theta-THETA), about 2 min
+	$(PY) model/yade_capillary_files.py --from-environment
+
+yade-capillary-oracle: deps  ## the bridges of the capillary files against YADE's own solver (solveLiqBridge.py, installed with yade)
+	$(PY) postprocess/capillary_oracle.py
+
+capillarity-bench: deps  ## µs per step of YADE's capillary law vs the CapillaryBridges engine, N = 1000 and 4000 (interleaved)
+	$(YADE) -n -x bench/capillarity_bench.py
 
 gui-check: deps  ## the GUI headless under Xvfb: screenshots checked from pixels, data = batch bytes (~10 s)
 	$(PY) -m pytest -q -p no:cacheprovider tests/test_gui.py

@@ -213,6 +213,12 @@ def parse(argv, environ=os.environ):
                    min_filling_deg=_float("--min-filling-deg", args.min_filling_deg,
                                           lambda x: 0.05 <= x <= 20, "0.05 .. 20 degrees"))
     samples = _int("--samples", args.samples, 0, 1000000)
+    try:   # the top of the suction range exists for this angle (not so near 90 deg)
+        cf.largest_suction(1.0, math.radians(theta), grid.min_filling_deg)
+    except ParameterError as exc:
+        raise ParameterError(names["theta_deg"], f"{theta!r}: {exc.problem}",
+                             "a smaller angle (88 deg works), or a smaller --min-filling-deg") \
+            from None
     check_target(out, names["out"])
     return theta, out, grid, samples
 

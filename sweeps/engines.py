@@ -12,7 +12,9 @@ import sys
 
 import layout
 import options
+import parameters
 import rundir
+import suction_chain
 
 BATCH_MAX = 12
 RUN_TIMEOUT = 6 * 3600   # s, one run of a subprocess engine
@@ -21,11 +23,13 @@ RUN_TIMEOUT = 6 * 3600   # s, one run of a subprocess engine
 @dataclasses.dataclass(frozen=True)
 class Engine:
     """How to run specs on one engine. batched: many specs in one call (one task);
-    adapt(params): the parameters the engine actually runs (e.g. imposed options)."""
+    adapt(params): the parameters the engine actually runs (e.g. imposed options);
+    derive(params): its derived quantities (parameters.derive unless its law differs)."""
     name: str
     run: object
     batched: bool = False
     adapt: object = staticmethod(lambda params: params)
+    derive: object = staticmethod(parameters.derive)
 
 
 def _run_fast(specs):
@@ -90,11 +94,19 @@ def _native(params):
     return dataclasses.replace(params, **changes)
 
 
+def _capillarity(params):
+    """What chain.py --contact yade-capillarity runs: YADE's capillary files, exact
+    Young-Laplace bridges (--capillary young-laplace stands for them; its parse())."""
+    return dataclasses.replace(params, capillary=suction_chain.CAPILLARY)
+
+
 ENGINES = {e.name: e for e in (
     Engine("fast", _run_fast, batched=True),
     Engine("yade", yade_script("chain.py")),
     Engine("yade-native", yade_script("native_chain.py"), adapt=_native),
     Engine("yade-mindlin", yade_script("chain.py", "--contact", "yade-mindlin")),
+    Engine("yade-capillarity", yade_script("chain.py", "--contact", "yade-capillarity"),
+           adapt=_capillarity, derive=suction_chain.derive),
     Engine("liggghts", liggghts_script("washino"), adapt=_liggghts),
     Engine("liggghts-easo", liggghts_script("easo"), adapt=_liggghts),
 )}

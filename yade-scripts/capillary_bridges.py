@@ -1003,7 +1003,9 @@ def mindlin_notes(contact, bridges):
     ]
 
 
-CONTACTS = ("hertz", "yade-mindlin")   # chain.py --contact: the plugin's Hertz, or YADE's
+# chain.py --contact: the plugin's Hertz, YADE's Hertz-Mindlin with this module's bridges, or
+# YADE's own capillary law on it (capillarity_chain.py)
+CONTACTS = ("hertz", "yade-mindlin", "yade-capillarity")
 
 
 def contact_option(argv):

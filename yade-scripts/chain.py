@@ -61,6 +61,9 @@ def main(argv):
     except ParameterError as exc:
         options.fail(exc)
         return 2
+    if contact == "yade-capillarity":
+        import capillarity_chain
+        return capillarity_chain.main(argv)
     if contact == "yade-mindlin":
         return command.main(argv, PROG, DESCRIPTION, capillary_bridges.ENGINE,
                             capillary_bridges.start_chain,
