@@ -179,4 +179,5 @@ def main(argv):
     print("RESULT-JSON:" + json.dumps(results), flush=True)
 
 
-main(sys.argv[1:])
+if __name__ == "__main__":   # yade -x runs it as __main__; capillarity_bench imports ball()
+    main(sys.argv[1:])

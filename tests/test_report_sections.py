@@ -22,7 +22,7 @@ import pytest
 
 import layout
 
-from report import document, liggghts, sources, yade_laws
+from report import document, liggghts, sources, yade_capillarity, yade_laws
 from report.context import Context
 
 HAVE_YADE = shutil.which("yade") is not None
@@ -147,7 +147,8 @@ def test_yade_laws_tables(built):
     sec, ctx = built["yade-laws"], built["ctx"]
     assert (sec.id, sec.title) == ("yade-laws", "4. The chain on YADE's own laws")
     tables = blocks(sec, document.Table)
-    assert len(tables) == 4
+    assert len(tables) == 5     # the fifth: YADE's capillary law (report/yade_capillarity.py)
+    tables = tables[:4]
     alphas = yade_laws.TINY["alphas"]
     labels = [label for *_, label in yade_laws.ROWS]
     for t in tables:
@@ -196,8 +197,9 @@ def test_yade_laws_numbers_traced(built):
     values = recompute_numbers(ctx, yade_laws.NUMBERS)
     df = pd.read_csv(ctx.out / "data" / "yade-laws.csv")
     assert values["YL.M.runs"] == (df["row"] == "yade-mindlin").sum()
-    missing = untraced_numbers(built["yade-laws"], yade_laws.LITERALS,
-                               section_csvs(ctx, (yade_laws.FILE, yade_laws.NUMBERS)))
+    missing = untraced_numbers(built["yade-laws"], yade_laws.LITERALS + yade_capillarity.LITERALS,
+                               section_csvs(ctx, (yade_laws.FILE, yade_laws.NUMBERS)
+                                            + yade_capillarity.FILES))
     assert not missing, missing
 
 

@@ -432,3 +432,60 @@ def test_sweep_registry():
     with pytest.raises(ParameterError, match="--alpha"):
         grids.build_points("t-yadecap", "yade-capillarity", {"alpha": ["1.5"]}, {"n": "8"},
                            root="/nonexistent-root")
+
+
+# --- the report's rows ------------------------------------------------------------------------
+
+def test_report_rows(tmp_path):
+    """report/yade_capillarity.py on its tiny grid (n = 16; alpha = 2 refused, 3 run): the
+    CSV rows from the run directories, the refusal the engine gives, the table cells, the
+    figure, every number of the text traced to the CSVs, the curves by hand."""
+    need_yade()
+    import paper_figures
+    import rundir
+    from report import document
+    from report import yade_capillarity as yc
+    from report.context import Context
+    from test_report_sections import untraced_numbers
+    paper_figures.use_style()
+    ctx = Context(tmp_path / "report", tmp_path / "runs", tmp_path / "results",
+                  ROOT / "results", tiny=True, jobs=1)
+    blocks, q = yc.blocks(ctx)
+    df = pd_read(ctx.out / "data" / "yade-capillarity.csv")
+    y = df[df["chain"] == "yade-capillarity"].set_index("alpha_requested")
+    x = df[df["chain"] == "bagheri-willett"].set_index("alpha_requested")
+    assert list(y.index) == [2.0, 3.0] and list(x.index) == [2.0, 3.0]
+    assert y.loc[2.0, "status"] == "refused" and y.loc[3.0, "status"] == "run"
+    proc = chain(["--n", "16", "--alpha", "2", "--out", tmp_path / "r"], tmp_path, timeout=120)
+    assert proc.stderr.strip().splitlines()[-1] == "error: " + y.loc[2.0, "reason"]
+    run = ctx.root / "report-yade-laws-capillarity-tiny" / y.loc[3.0, "run"]
+    s = rundir.read_summary(run)
+    assert y.loc[3.0, "fragment_lengths"] == " ".join(map(str, s["fragment_lengths"]))
+    assert y.loc[3.0, "suction_Pa"] == s["yade_capillarity"]["suction_Pa"]
+    assert y.loc[3.0, "alpha_suction"] == pytest.approx(
+        s["yade_capillarity"]["S_r_suction"] / s["S0"], rel=1e-12)
+    assert x.loc[3.0, "compared"] == 1 and x.loc[2.0, "compared"] == 0
+    table = [b for b in blocks if isinstance(b, document.Table)][0]
+    assert table.rows[0][1:] == ["refused", y.loc[3.0, "fragment_lengths"]]
+    assert table.rows[1][1:] == [x.loc[2.0, "fragment_lengths"], x.loc[3.0, "fragment_lengths"]]
+    fig = [b for b in blocks if isinstance(b, document.Figure)][0]
+    assert Path(fig.path).stat().st_size > 20000
+    sec = document.Section("t", "t")
+    sec.add(*blocks)
+    files = [ctx.out / "data" / f"{f}.csv" for f in yc.FILES]
+    assert not untraced_numbers(sec, yc.LITERALS, files)
+    assert q["YC.a_min"].value == pytest.approx(2.03747, rel=1e-5)
+    cv = pd_read(ctx.out / "data" / "yade-capillarity-curves.csv")
+    bag = cv[cv["law"] == "bagheri"]
+    import capillary
+    assert np.allclose(bag["F_nN"], 1e9 * capillary.force(bag["S_over_R"].to_numpy() * R,
+                                                          "bagheri", V, R, THETA, GAMMA))
+    ours = cv[cv["law"] == "yade-capillarity"]
+    k = int(np.argmin(np.abs(ours["S_over_R"] - y.loc[3.0, "S0_over_R"])))
+    assert ours["V_m3"].iloc[k] == pytest.approx(V, rel=1e-9)       # through V at S0
+    assert ours["S_over_R"].max() == pytest.approx(y.loc[3.0, "S_r_suction_over_R"], rel=1e-9)
+
+
+def pd_read(path):
+    import pandas as pd
+    return pd.read_csv(path, float_precision="round_trip")

@@ -365,6 +365,8 @@ def build(ctx):
     sec.add(*cell_tables(df, alphas))
     for text in mindlin_words(df, q) + native_words(df, q):
         sec.p(text)
+    from . import yade_capillarity      # YADE's capillary law with this project's files
+    sec.add(*yade_capillarity.blocks(ctx)[0])
     ctx.summary.append(
         f"YADE's own laws (section 4): YADE + this plugin's capillarity on Hertz–Mindlin gives "
         f"the exact chain's fragments in {q['YL.M.same'].text()} of {q['YL.M.runs'].text()} "
