@@ -112,7 +112,7 @@ bridges-bench: deps  ## µs per step of the 3D capillary engine vs YADE native, 
 unexport THETA DIR
 yade-capillary-files: export CAPFILES_THETA = $(value THETA)
 yade-capillary-files: export CAPFILES_DIR = $(value DIR)
-yade-capillary-files: deps  ## YADE capillary files M(r=1..10) + README.txt for contact angle THETA (deg) into DIR (default runs/yade-capillary-files/theta-THETA), about 2 min
+yade-capillary-files: deps  ## YADE capillary files M(r=1..10) + README.txt for contact angle THETA (deg) into DIR (default runs/yade-capillary-files/theta-THETA), about 1 min
 	$(PY) model/yade_capillary_files.py --from-environment
 
 yade-capillary-oracle: deps  ## the bridges of the capillary files against YADE's own solver (solveLiqBridge.py, installed with yade)

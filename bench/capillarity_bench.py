@@ -22,12 +22,13 @@ Both capillary variants sit on YADE's Hertz-Mindlin
 Repetitions are interleaved (A B C A B C ...), medians of wall and CPU (process)
 time per step over K = steps_per_n / N timed steps after 10 warm-up steps; the
 load average (os.getloadavg) at the start and end of each N. The capillary
-files are those of a chain run (the files YADE reads in yade-capillarity:
-401 gap nodes) unless --files gives a directory (e.g. make yade-capillary-files).
+files are those of a chain run (the files YADE reads in yade-capillarity: ~400
+gap blocks); --files adds other sets (e.g. make yade-capillary-files: ~300
+blocks; a coarse one), each timed as one more variant, interleaved with the
+others: YADE's law scans a file's gap blocks linearly for every interaction.
 Prints `RESULT-JSON:{...}`.
 """
 import argparse
-import dataclasses
 import inspect
 import json
 import os
@@ -42,7 +43,6 @@ HERE = Path(inspect.currentframe().f_code.co_filename).resolve().parent
 sys.path.insert(0, str(HERE.parent))  # bootstrap: layout.py
 import layout  # noqa: E402,F401  (puts the project's folders on sys.path)
 
-import numpy as np  # noqa: E402
 import yade  # noqa: E402
 from yade import utils  # noqa: E402
 from yade.wrapper import (Bo1_Sphere_Aabb, ForceResetter, FrictMat,  # noqa: E402
@@ -59,7 +59,6 @@ from capillary_bridges import CapillaryBridges  # noqa: E402
 
 O = yade.Omega()
 WARMUP = 10
-VARIANTS = ("yade-capillarity", "bridges", "mindlin")
 
 
 def build(variant, centres, p, d, setup, files):
@@ -68,16 +67,17 @@ def build(variant, centres, p, d, setup, files):
     O.reset()
     R, S0 = p.radius, setup.S0
     f = 1.0 + 1.2 * S0 / (2 * R)
-    if variant == "yade-capillarity":
+    yade_law = variant.startswith("yade-capillarity")
+    if yade_law:
         ip2 = Ip2_FrictMat_FrictMat_MindlinCapillaryPhys(en=0.5)
     else:
         ip2 = Ip2_FrictMat_FrictMat_MindlinPhys(en=0.5)
     loop = InteractionLoop([Ig2_Sphere_Sphere_ScGeom(interactionDetectionFactor=f)], [ip2],
                            [Law2_ScGeom_MindlinPhys_Mindlin(neverErase=True)])
     middle, extra = [loop], None
-    if variant == "yade-capillarity":
+    if yade_law:
         here = os.getcwd()
-        os.chdir(files)
+        os.chdir(files[variant])
         try:
             extra = Law2_ScGeom_CapillaryPhys_Capillarity(
                 capillaryPressure=setup.suction, surfaceTension=p.gamma,
@@ -102,13 +102,13 @@ def build(variant, centres, p, d, setup, files):
                  *middle, NewtonIntegrator(damping=0.0, gravity=(0, 0, 0))]
     O.dt = d.dt
     O.step()
-    if variant == "yade-capillarity":
+    if yade_law:
         extra.createDistantMeniscii = False
     return extra
 
 
 def bridges_now(variant, extra):
-    if variant == "yade-capillarity":
+    if variant.startswith("yade-capillarity"):
         return sum(1 for i in O.interactions if i.isReal and i.phys.meniscus)
     if variant == "bridges":
         extra.check()
@@ -136,31 +136,34 @@ def main(argv):
     ap.add_argument("--steps-per-n", type=float, default=200000,
                     help="timed steps = this / N (at least 20)")
     ap.add_argument("--reps", type=int, default=3, help="interleaved repetitions")
-    ap.add_argument("--files", help="directory of capillary files for theta = 27.5 deg "
-                    "(default: the files of a chain run, written to a temporary directory)")
+    ap.add_argument("--files", nargs="+", default=[], metavar="DIR",
+                    help="more directories of capillary files for theta = 27.5 deg, each a "
+                    "variant (the files of a chain run are always one)")
     args = ap.parse_args(argv)
     p = parameters.make(alpha=3.0, capillary=suction_chain.CAPILLARY)
     d = suction_chain.derive(p)
     setup = suction_chain.setup(p)
-    tmp = None
-    if args.files:
-        files = Path(args.files).resolve()
-        source = str(files)
-    else:
-        tmp = Path(tempfile.mkdtemp(prefix="capillarity-bench-"))
-        for name, text in setup.files.items():
-            (tmp / name).write_text(text)
-        files, source = tmp, "a chain run's (model/suction_chain.py)"
-    results = {"engine": "capillarity-bench", "files": source, "S0": setup.S0,
+    tmp = Path(tempfile.mkdtemp(prefix="capillarity-bench-"))
+    for name, text in setup.files.items():
+        (tmp / name).write_text(text)
+    files = {"yade-capillarity": tmp}
+    for k, extra_dir in enumerate(args.files):
+        files[f"yade-capillarity-{k + 1}"] = Path(extra_dir).resolve()
+    blocks = {v: int((Path(f) / "M(r=1)").read_text().split("\n", 2)[1]) for v, f in files.items()}
+    variants = tuple(files) + ("bridges", "mindlin")
+    source = {v: (str(f) if v != "yade-capillarity" else "a chain run's (model/suction_chain.py)")
+              for v, f in files.items()}
+    results = {"engine": "capillarity-bench", "files": source, "gap_blocks": blocks,
+               "S0": setup.S0,
                "suction_Pa": setup.suction, "reps": args.reps, "sizes": {}}
     try:
         for n in args.ns:
             centres = ball(n, p.radius)
             steps = max(20, int(args.steps_per_n / n))
             load0 = os.getloadavg()
-            runs = {v: [] for v in VARIANTS}
+            runs = {v: [] for v in variants}
             for _ in range(args.reps):
-                for v in VARIANTS:
+                for v in variants:
                     runs[v].append(time_variant(v, centres, p, d, setup, files, steps))
             load1 = os.getloadavg()
             med = {v: {k: statistics.median(r[k] for r in rs) for k in rs[0]
@@ -175,7 +178,14 @@ def main(argv):
                    "ratio_bridges_over_yade": b["us_per_step"] / y["us_per_step"],
                    "ratio_bridges_over_yade_cpu": b["cpu_us_per_step"] / y["cpu_us_per_step"],
                    "added_yade_us": y["us_per_step"] - m["us_per_step"],
-                   "added_bridges_us": b["us_per_step"] - m["us_per_step"], "runs": runs}
+                   "added_bridges_us": b["us_per_step"] - m["us_per_step"],
+                   "file_sets": {v: {"gap_blocks": blocks[v], "us": med[v]["us_per_step"],
+                                     "cpu_us": med[v]["cpu_us_per_step"],
+                                     "ratio_bridges_over_it": b["us_per_step"] / med[v]["us_per_step"],
+                                     "ratio_bridges_over_it_cpu":
+                                         b["cpu_us_per_step"] / med[v]["cpu_us_per_step"]}
+                                 for v in files},
+                   "runs": runs}
             results["sizes"][str(n)] = row
             print(f"N = {n:5d}: {row['bridges']} bridges (engine: {row['engine_bridges']}); "
                   f"yade-capillarity {row['yade_capillarity_us']:.1f} us/step, CapillaryBridges "
@@ -183,9 +193,12 @@ def main(argv):
                   f"{row['ratio_bridges_over_yade']:.2f} (CPU "
                   f"{row['ratio_bridges_over_yade_cpu']:.2f}); load {load0[0]:.2f} -> "
                   f"{load1[0]:.2f}", file=sys.stderr, flush=True)
+            for v, fs in row["file_sets"].items():
+                print(f"    {v} ({fs['gap_blocks']} gap blocks): {fs['us']:.1f} us/step (CPU "
+                      f"{fs['cpu_us']:.1f}); CapillaryBridges / it {fs['ratio_bridges_over_it']:.2f}"
+                      f" (CPU {fs['ratio_bridges_over_it_cpu']:.2f})", file=sys.stderr, flush=True)
     finally:
-        if tmp is not None:
-            shutil.rmtree(tmp, ignore_errors=True)
+        shutil.rmtree(tmp, ignore_errors=True)
     print("RESULT-JSON:" + json.dumps(results), flush=True)
 
 

@@ -1,4 +1,4 @@
-"""YADE's capillary files: tables of Young-Laplace bridges for Law2_ScGeom_CapillaryPhys_Capillarity.
+"""YADE's capillary files: Young-Laplace bridges tabulated for YADE's capillary law.
 
 YADE's capillary law (Scholtes et al. 2009) reads, from its working
 directory, ten files M(r=1), M(r=1.1), ..., M(r=10) (RATIOS, in the order it
@@ -144,8 +144,9 @@ def largest_suction(r, theta, min_filling_deg):
     f = _contact_filling(r, theta, 10.0 ** x) - target
     k = np.flatnonzero((f[:-1] > 0) & (f[1:] <= 0))
     if not k.size:
-        raise ParameterError("min_filling_deg", f"{min_filling_deg!r}: no suction in 1e-3 .. "
-                             "1e8 gives that filling angle at contact", "0 < deg < 45")
+        raise ParameterError("min_filling_deg", "no suction in 1e-3 .. 1e8 gives the bridge "
+                             f"between touching spheres a mean filling angle of "
+                             f"{min_filling_deg!r} deg", "0 < deg < 45")
     g = lambda y: float(_contact_filling(r, theta, np.array([10.0 ** y]))[0] - target)  # noqa
     return 10.0 ** brentq(g, x[k[0]], x[k[0] + 1], xtol=4e-7)
 
@@ -464,8 +465,11 @@ def readme(tables, theta, texts, errors, versions, command=None):
         "ends",
         "  with the bridge at the stability limit at that gap (the largest suction with a "
         "bridge).",
-        "Only suctions >= 0, delta + theta <= 90 deg on both spheres (YADE's files hold the "
-        "same).",
+        "Only suctions >= 0 (concave bridges); delta2 + theta <= 90 deg on the larger sphere, "
+        "and on the",
+        "  smaller one as long as the profile widens towards the larger one (past delta1 + "
+        "theta = 90 deg",
+        "  for large r at small gaps: YADE's own generator stops there).",
         "",
         "versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()),
     ]
@@ -479,17 +483,24 @@ def readme(tables, theta, texts, errors, versions, command=None):
         lines.append(f"{name:<12}  {t.rows():>6} {len(t.blocks):>6}     {i.get('D_max', 0):<12.8g}"
                      f"  {i.get('suction_nodes', 0):>6}         {i.get('u_max', 0):<12.8g}  "
                      f"{hashlib.sha256(texts[name].encode()).hexdigest()}")
-    lines += ["", "YADE's interpolation error (linear in D* and u*), measured at cell midpoints "
-              "against exact bridges:",
-              "file          cells sampled  max|dF|/F   rms|dF|/F   max|dV|/V   rms|dV|/V   "
-              "end of table beyond the exact limit (relative)"]
+    away = next(iter(errors.values()), {}).get("away", 0.95)
+    lines += ["", "YADE's interpolation error (linear in D* and u*), measured at random cell "
+              "midpoints against exact",
+              f"bridges; 'away': cells whose upper gap is below {away:g} times the stability "
+              "limit at their upper",
+              "suction (next to the limit force and volume have an infinite slope); 'end': how "
+              "far beyond the",
+              "exact limit YADE's table ends, at the suction nodes and between them (relative):",
+              "file          cells  max|dF|/F  rms|dF|/F  away: max|dF|/F  max|dV|/V  rms|dV|/V  "
+              "away: max|dV|/V  end"]
     for t in tables:
         e = errors.get(t.ratio)
         if e is None:
             continue
-        lines.append(f"{file_name(t.ratio):<12}  {e['sampled']:>13}  {e['max_rel_err_F']:<10.3g}  "
-                     f"{e['rms_rel_err_F']:<10.3g}  {e['max_rel_err_V']:<10.3g}  "
-                     f"{e['rms_rel_err_V']:<10.3g}  {e['min_rel_late_end']:.3g} .. "
+        lines.append(f"{file_name(t.ratio):<12} {e['sampled']:>6}  {e['max_rel_err_F']:<9.3g}  "
+                     f"{e['rms_rel_err_F']:<9.3g}  {e['max_rel_err_F_away']:<15.3g}  "
+                     f"{e['max_rel_err_V']:<9.3g}  {e['rms_rel_err_V']:<9.3g}  "
+                     f"{e['max_rel_err_V_away']:<15.3g}  {e['min_rel_late_end']:.3g} .. "
                      f"{e['max_rel_late_end']:.3g} (gap step <= {e['gap_step_max']:.3g})")
     lines += [
         "",

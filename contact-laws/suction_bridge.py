@@ -332,7 +332,7 @@ def rupture_suctions(r, theta, D, u_grid, fold_grid):
         raise ArithmeticError("the fold gap does not fall monotonically with the suction")
     inside = (D <= Dg[0]) & (D >= Dg[-1])
     Dc = np.clip(D, Dg[-1], Dg[0])
-    u_of, d_of = PchipInterpolator(Dg[::-1], u_grid[::-1]), PchipInterpolator(Dg[::-1], dg[::-1])
+    u_of = PchipInterpolator(Dg[::-1], u_grid[::-1])
     j = np.clip(np.searchsorted(-Dg, -Dc, side="right") - 1, 0, u_grid.size - 2)
     u_lo, u_hi = u_grid[j], u_grid[j + 1]
     # the filling angles of the folds at both ends of a grid cell bracket those inside

@@ -24,7 +24,6 @@ import math
 
 import numpy as np
 
-import capillary
 import capillary_files as cf
 import parameters
 import suction_bridge as sb

@@ -159,10 +159,10 @@ def parser():
     p.add_argument("--u-min", metavar="U", default=repr(DEFAULT_GRID.u_min),
                    help="smallest positive dimensionless suction u* = suction R2/gamma "
                    f"(default {DEFAULT_GRID.u_min:g})")
-    p.add_argument("--min-filling-deg", metavar="DEG", default=repr(DEFAULT_GRID.min_filling_deg),
+    fill = DEFAULT_GRID.min_filling_deg
+    p.add_argument("--min-filling-deg", metavar="DEG", default=repr(fill),
                    help="largest suction: the one at which the bridge between touching spheres "
-                   f"has this mean filling angle in degrees (default {DEFAULT_GRID.min_filling_deg:g}"
-                   ", as YADE's files)")
+                   f"has this mean filling angle in degrees (default {fill:g}, as YADE's files)")
     p.add_argument("--samples", metavar="N", default="1000",
                    help="cells per file at which YADE's interpolation error is measured "
                    "(default 1000; 0: not measured)")
@@ -216,7 +216,7 @@ def parse(argv, environ=os.environ):
     try:   # the top of the suction range exists for this angle (not so near 90 deg)
         cf.largest_suction(1.0, math.radians(theta), grid.min_filling_deg)
     except ParameterError as exc:
-        raise ParameterError(names["theta_deg"], f"{theta!r}: {exc.problem}",
+        raise ParameterError(names["theta_deg"], f"{theta!r} deg: {exc.problem}",
                              "a smaller angle (88 deg works), or a smaller --min-filling-deg") \
             from None
     check_target(out, names["out"])

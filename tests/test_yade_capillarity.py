@@ -24,7 +24,7 @@ import pytest
 import capillary_files as cf
 import suction_bridge as sb
 import young_laplace as yl
-from conftest import PY, ROOT, run_cmd, yade_json
+from conftest import PY, ROOT, yade_json
 from errors import ParameterError
 
 DEG = math.pi / 180
@@ -76,6 +76,19 @@ def test_zero_suction_is_the_catenoid(theta_deg):
         assert b.D[k] == pytest.approx(2 * h - 2 * (1 - math.cos(delta)), rel=1e-11, abs=1e-14)
         assert b.V[k] == pytest.approx(vol, rel=1e-11)
         assert b.neck[k] == pytest.approx(c, rel=1e-14)
+
+
+def test_zero_suction_fold_is_the_catenoids_largest_gap():
+    """r = 1, theta = 0, u* = 0: the largest gap of the catenoid bridges, maximised by hand."""
+    from scipy.optimize import minimize_scalar
+
+    def gap(d):
+        c = math.sin(d) ** 2
+        return 2 * c * math.acosh(math.sin(d) / c) - 2 * (1 - math.cos(d))
+    best = minimize_scalar(lambda d: -gap(d), bounds=(0.2, 1.4), method="bounded",
+                           options={"xatol": 1e-12})
+    d, D, _ = sb.fold(1.0, 0.0, 0.0)
+    assert D == pytest.approx(gap(best.x), rel=1e-13) and d == pytest.approx(best.x, rel=1e-6)
 
 
 def test_rupture_distances_published_by_yade():
@@ -260,8 +273,9 @@ def one_error(proc, option):
     return lines[0]
 
 
-@pytest.mark.parametrize("theta", ["", "abc", "90", "-1", "nan", "inf", "1e400", "27.5; touch pwned",
-                                   "$(touch pwned)", "`touch pwned`", "89.5"])
+@pytest.mark.parametrize("theta", ["", "abc", "90", "-1", "nan", "inf", "1e400",
+                                   "27.5; touch pwned", "$(touch pwned)", "`touch pwned`",
+                                   "89.5"])
 def test_cli_refuses_bad_theta(home, theta):
     before = snapshot(home)
     env = {"CAPFILES_THETA": theta, "CAPFILES_DIR": str(home / "out")}
@@ -489,3 +503,20 @@ def test_report_rows(tmp_path):
 def pd_read(path):
     import pandas as pd
     return pd.read_csv(path, float_precision="round_trip")
+
+
+def test_chain_sigterm_leaves_nothing(tmp_path):
+    """SIGTERM during a run: exit 128 + 15, no run directory, no temporary directory (the
+    capillary files were in the run's temporary directory), the rest untouched."""
+    need_yade()
+    (tmp_path / "canary.txt").write_text("keep me\n")
+    before = snapshot(tmp_path)
+    proc = subprocess.Popen(CHAIN + ["--n", "48", "--alpha", "3", "--snapshot-every", "1",
+                                     "--out", str(tmp_path / "run")], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(5)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, err[-2000:]
+    assert "interrupted (SIGTERM): nothing written" in err
+    assert snapshot(tmp_path) == before

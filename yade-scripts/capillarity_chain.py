@@ -19,7 +19,6 @@ import hashlib
 import math
 import os
 import shutil
-import sys
 import time
 
 import numpy as np
