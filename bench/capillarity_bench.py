@@ -52,10 +52,9 @@ from yade.wrapper import (Bo1_Sphere_Aabb, ForceResetter, FrictMat,  # noqa: E40
                           Law2_ScGeom_CapillaryPhys_Capillarity,
                           Law2_ScGeom_MindlinPhys_Mindlin, NewtonIntegrator)
 
-import parameters  # noqa: E402
-import suction_chain  # noqa: E402
-from bridges_bench import OVERLAP, ball  # noqa: E402
+from bench.bridges_bench import OVERLAP, ball  # noqa: E402
 from capillary_bridges import CapillaryBridges  # noqa: E402
+from model import parameters, suction_chain  # noqa: E402
 
 O = yade.Omega()
 WARMUP = 10

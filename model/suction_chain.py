@@ -25,10 +25,11 @@ import math
 import numpy as np
 
 import capillary_files as cf
-import parameters
 import suction_bridge as sb
 import young_laplace
 from errors import ParameterError
+
+from . import parameters
 
 CAPILLARY = "young-laplace"   # what the files hold: the only --capillary this engine runs
 RUPTURE = "willett"           # alpha's reference: the paper's initial gaps

@@ -25,15 +25,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # bootstrap: layou
 import layout  # noqa: E402  (puts the project's folders on sys.path)
 
 import capillary_files as cf  # noqa: E402
-import provenance  # noqa: E402
-import rundir  # noqa: E402
 from errors import ParameterError  # noqa: E402
+from model import provenance, rundir  # noqa: E402
 
 PROG = "model/yade_capillary_files.py"
 README = "README.txt"
 ENTRIES = frozenset([cf.file_name(r) for r in cf.RATIOS] + [README])
-# the Makefile passes its variables as data through these (never through a shell)
-ENVIRONMENT = {"theta_deg": "CAPFILES_THETA", "out": "CAPFILES_DIR"}
+# make passes its variables THETA and DIR in the environment (make_entry.py), as data
+ENVIRONMENT = {"theta_deg": "THETA", "out": "DIR"}
 MAKE_NAMES = {"theta_deg": "THETA", "out": "DIR"}
 DEFAULT_GRID = cf.Grid()
 
@@ -167,8 +166,8 @@ def parser():
                    help="cells per file at which YADE's interpolation error is measured "
                    "(default 1000; 0: not measured)")
     p.add_argument("--from-environment", action="store_true",
-                   help="read the angle and the directory from $CAPFILES_THETA and "
-                   "$CAPFILES_DIR (what the Makefile does)")
+                   help="read the angle and the directory from $THETA and $DIR (what "
+                   "make yade-capillary-files does)")
     return p
 
 

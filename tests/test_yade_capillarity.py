@@ -114,7 +114,7 @@ def test_against_yades_own_solver():
     ratios and angles, zero to high suction, and one wrapping the smaller sphere beyond
     delta1 + theta = 90 deg: the first integral (F*) and delta2 agree to rounding, the
     quadratures to the oracle's own discretisation (~1e-5 .. 1e-3 at deltaZ = 1e-5)."""
-    import capillary_oracle
+    from postprocess import capillary_oracle
     if not capillary_oracle.ORACLE.is_file():
         pytest.skip(f"{capillary_oracle.ORACLE} is not installed (Debian's yade has it)")
     solve = capillary_oracle.load()
@@ -278,7 +278,7 @@ def one_error(proc, option):
                                    "89.5"])
 def test_cli_refuses_bad_theta(home, theta):
     before = snapshot(home)
-    env = {"CAPFILES_THETA": theta, "CAPFILES_DIR": str(home / "out")}
+    env = {"THETA": theta, "DIR": str(home / "out")}
     proc = cli(["--from-environment"], home, env, timeout=60)
     one_error(proc, "THETA")
     assert snapshot(home) == before
@@ -363,7 +363,7 @@ def test_chain_on_yades_capillary_law(tmp_path):
     out = tmp_path / "run"
     proc = chain(["--n", "8", "--alpha", "3", "--out", out, "--snapshot-every", "50"], tmp_path)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
-    import rundir
+    from model import rundir
     assert rundir.is_complete(out)
     s = rundir.read_summary(out)
     assert s["engine"] == "yade-capillarity" and s["capillary"] == "young-laplace-suction"
@@ -412,7 +412,7 @@ def test_chain_broken_bridges_touching(tmp_path, reform):
     law re-forms the bridge with --reform-bridges; without it the bridge stays broken
     (isBroken), though its spheres touch."""
     need_yade()
-    import rundir
+    from model import rundir
     out = tmp_path / "run"
     proc = chain(["--n", "8", "--alpha", "3", "--out", out, "--end", "settled",
                   "--t-max", "3e-6"] + (["--reform-bridges"] if reform else []), tmp_path)
@@ -432,20 +432,27 @@ def test_chain_broken_bridges_touching(tmp_path, reform):
         assert s["yade_capillarity"]["guarded"] >= 2   # the cut one, and a re-made one
 
 
-def test_sweep_registry():
-    import engines
-    import grids
-    e = engines.ENGINES["yade-capillarity"]
-    import parameters
-    p = e.adapt(parameters.make(alpha=3.0))
-    assert p.capillary == "young-laplace"
-    assert e.derive(p).F0 > 0
+def test_engine_record_and_sweeps():
+    """The engine's record (model/engines.py): young-laplace by default, its derived
+    quantities (the suction's force curve), and a sweep point it cannot run refused."""
+    from model import engines, parameters, suction_chain
+    from sweeps import grids
+    e = engines.engine("yade-capillarity")
+    p, _ = parameters.from_mapping({"alpha": "3.0"}, e)
+    assert p.capillary == "young-laplace" and p.rupture == "willett"
+    d = e.derive(p)
+    st = suction_chain.setup(p)
+    assert d.F0 == pytest.approx(float(np.interp(st.S0, *st.table)), rel=1e-12)
+    assert d.contact_force == st.table[1, 0] and d.S_r == pytest.approx(6.0226e-7, rel=1e-4)
     specs = grids.build_points("t-yadecap", "yade-capillarity", {"alpha": ["3.0"]}, {"n": "8"},
                                root="/nonexistent-root")
     assert len(specs) == 1 and specs[0].params.capillary == "young-laplace"
     with pytest.raises(ParameterError, match="--alpha"):
         grids.build_points("t-yadecap", "yade-capillarity", {"alpha": ["1.5"]}, {"n": "8"},
                            root="/nonexistent-root")
+    with pytest.raises(ParameterError, match="--capillary"):   # never silently replaced
+        grids.build_points("t-yadecap", "yade-capillarity", {"alpha": ["3.0"]},
+                           {"n": "8", "capillary": "bagheri"}, root="/nonexistent-root")
 
 
 # --- the report's rows ------------------------------------------------------------------------
@@ -455,11 +462,11 @@ def test_report_rows(tmp_path):
     CSV rows from the run directories, the refusal the engine gives, the table cells, the
     figure, every number of the text traced to the CSVs, the curves by hand."""
     need_yade()
-    import paper_figures
-    import rundir
-    from report import document
-    from report import yade_capillarity as yc
-    from report.context import Context
+    from model import rundir
+    from postprocess import paper_figures
+    from postprocess.report import document
+    from postprocess.report import yade_capillarity as yc
+    from postprocess.report.context import Context
     from test_report_sections import untraced_numbers
     paper_figures.use_style()
     ctx = Context(tmp_path / "report", tmp_path / "runs", tmp_path / "results",
@@ -514,7 +521,10 @@ def test_chain_sigterm_leaves_nothing(tmp_path):
     proc = subprocess.Popen(CHAIN + ["--n", "48", "--alpha", "3", "--snapshot-every", "1",
                                      "--out", str(tmp_path / "run")], cwd=tmp_path,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(5)
+    for line in proc.stdout:               # the run has started (its header is printed)
+        if line.startswith("time step dt"):
+            break
+    time.sleep(1)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 128 + signal.SIGTERM, err[-2000:]

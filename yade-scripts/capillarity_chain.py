@@ -12,11 +12,11 @@ the initial gaps (alpha). Bridges exist at t = 0 between the separated spheres
 (createDistantMeniscii for the first step); the cut bridge and, without
 --reform-bridges, every broken one carry isBroken (YADE's law would form a
 bridge at every contact). --capillary must be young-laplace (what the files
-hold; the default), --rupture willett. The run directory, events and exit
-status are chain.py's (docs/capillary-engine.md, section 8).
+hold; the default), --rupture willett (model/engines.py refuses the rest).
+The run directory, events and exit status are chain.py's
+(docs/capillary-engine.md, section 10).
 """
 import hashlib
-import math
 import os
 import shutil
 import time
@@ -30,61 +30,16 @@ from yade.wrapper import (Bo1_Sphere_Aabb, FrictMat, Ig2_Sphere_Sphere_ScGeom,
                           Law2_ScGeom_CapillaryPhys_Capillarity, Law2_ScGeom_MindlinPhys_Mindlin,
                           PyRunner)
 
-import batch_table
-import chain_energy
-import command
 import front_linear
-import options
-import outcome
-import parameters
-import provenance
-import rundir
 import scene
-import suction_chain
-from capillary_bridges import mindlin_contact
-from errors import ParameterError
+from mindlin_chain import mindlin_contact
+from model import chain_rules, command, outcome, parameters, provenance, rundir, suction_chain
 from monitor import ChainMonitor
 
 O = yade.Omega()
-ENGINE = "yade-capillarity"
-PROG = "yade -n -x yade-scripts/chain.py --contact yade-capillarity"
-DESCRIPTION = ("The cascade-crack chain on YADE's own capillary law "
-               "(Law2_ScGeom_CapillaryPhys_Capillarity at a fixed suction, Hertz-Mindlin "
-               "contact), with capillary files written by this project. Options as chain.py; "
-               "--capillary must be young-laplace (the default here), --rupture willett.")
+ENGINE = "yade-capillarity"        # its record, with what it refuses: model/engines.py
 FILES_DIR = ".capillary-files"   # in the run's temporary directory, removed once loaded
 V0_RTOL = 1e-9                   # YADE's initial volumes must be the paper's this closely
-
-
-def _given(argv, environ, prefix, name):
-    """True if the command line (argparse accepts prefixes) or the $YADE_BATCH row sets it."""
-    if any(str(a).startswith(prefix) for a in argv):
-        return True
-    if environ.get("YADE_BATCH"):
-        row = batch_table.table_row(environ["YADE_BATCH"])
-        return any(k.strip().lstrip("-").replace("-", "_") == name for k in row)
-    return False
-
-
-def parse(argv, environ=os.environ):
-    """(ChainParams, OutputOptions); ParameterError for what this engine cannot honour."""
-    argv = [str(a) for a in argv]
-    if not _given(argv, environ, "--cap", "capillary"):
-        argv = ["--capillary", suction_chain.CAPILLARY] + argv
-    params, output = options.parse_args(argv, PROG, DESCRIPTION, environ)
-    if params.capillary != suction_chain.CAPILLARY:
-        raise ParameterError("--capillary", f"{params.capillary}: YADE's capillary law applies "
-                             "its capillary files, exact Young-Laplace bridges at a fixed "
-                             "suction", suction_chain.CAPILLARY)
-    if params.rupture != suction_chain.RUPTURE:
-        raise ParameterError("--rupture", f"{params.rupture}: YADE's capillary law breaks a "
-                             "bridge where its files end at the suction (the stability limit); "
-                             "alpha is measured against Willett's S_r", suction_chain.RUPTURE)
-    if params.allow_extrapolation:
-        raise ParameterError("--allow-extrapolation", "this engine runs no fitted law",
-                             "not given")
-    scene.require_absolute_positions(params)
-    return params, output
 
 
 # --- the scene ------------------------------------------------------------------------------
@@ -150,7 +105,6 @@ class CapillarityMonitor(ChainMonitor):
         self.intact = np.ones(nb, dtype=bool)
         self.intact[list(self.cut)] = False
         self.reform = bool(params.reform_bridges)
-        self.settle = params.end == "settled"
         self.fcap = np.zeros(nb)
         self.volume = np.zeros(nb)
         self.volume_t0 = None
@@ -217,11 +171,9 @@ class CapillarityMonitor(ChainMonitor):
         formed = ~self.intact & exists
         if broke.any():
             for b in np.flatnonzero(broke).tolist():
-                s_prev, s_now = self.S_prev[b], S[b]
-                frac = (self.setup.S_r_yade - s_prev) / (s_now - s_prev) if s_now > s_prev else 1.0
-                frac = min(max(frac, 0.0), 1.0) if math.isfinite(frac) else 1.0
-                tr = t - self.derived.dt + frac * self.derived.dt if k else t
-                if not math.isfinite(self.rupture_t[b]):
+                tr = chain_rules.rupture_time(k, self.derived.dt, self.S_prev[b], S[b],
+                                              self.setup.S_r_yade)
+                if not np.isfinite(self.rupture_t[b]):
                     self.rupture_t[b] = tr
                 self.volumes_at_rupture[b] = last_volume[b]
                 self.event(k, tr, "rupture", b, x)
@@ -241,19 +193,8 @@ class CapillarityMonitor(ChainMonitor):
         self.contact = contact
         self.S_prev = S.copy()
         v = self.snapshot(k, t, x)
-        done = finished = not np.max(S, initial=-math.inf, where=self.intact) > 0
-        if finished and self.paper_end_step is None:
-            self.paper_end_step = k
-        if self.settle:
-            d = self.derived
-            v = self.velocities() if v is None else v
-            done = self.paper_end_step is not None and chain_energy.settled(
-                chain_energy.mechanical_energy(S, v, self.intact, d.mass, d.rho,
-                                               d.contact_force, d.potential, d.S_r),
-                d.work, d.u_min, self.n - 1, parameters.SETTLED_MARGIN)
-        if done or t >= self.params.t_max:
-            self.end(k, t, x, ("settled" if self.settle else "collapsed") if done
-                     else "time_limit", v)
+        finished = not np.max(S, initial=-np.inf, where=self.intact) > 0
+        self.end_check(k, t, x, S, self.intact, finished, v)
 
     def result(self):
         return super().result(self.intact)
@@ -344,8 +285,3 @@ def start(params, derived, output, out, prepared=None):
 
     return scene.run(monitor, writer, scene.finisher(writer, out, finalize, outcome.describe))
 
-
-def main(argv):
-    return command.main(argv, PROG, DESCRIPTION, ENGINE, start,
-                        parse=lambda args, _prog, _description: parse(args),
-                        derive=suction_chain.derive)

@@ -18,13 +18,10 @@ import numpy as np
 import pandas as pd
 
 import capillary
-import engines
-import parameters
-import rundir
 import suction_bridge as sb
-import suction_chain
 import young_laplace
 from errors import ParameterError
+from model import engines, parameters, rundir, suction_chain
 
 from .claims import Q
 from .document import Figure, Paragraph, Table
@@ -48,7 +45,8 @@ def grid(ctx):
 
 def params_at(alpha, n):
     """The ChainParams of the yade-capillarity chain at alpha (what its sweep runs)."""
-    return engines.ENGINES[ENGINE].adapt(parameters.make(alpha=alpha, n=n))
+    p, _ = parameters.from_mapping({"alpha": repr(alpha), "n": str(n)}, engines.engine(ENGINE))
+    return p
 
 
 def refusal(alpha, n):
