@@ -262,7 +262,7 @@ def start(params, derived, output, out, prepared=None):
     print(command.header(derived, f"YADE capillary law at suction {setup.suction:.6g} Pa "
                                   f"(u* = {setup.u_star:.6g}), bridges break at "
                                   f"{setup.alpha_suction:.6g} S0"), flush=True)
-    writer = rundir.RunWriter(out)
+    writer = rundir.RunWriter(out, output.snapshot_format)
     files_dir = writer.tmp / FILES_DIR
     try:
         write_files(files_dir, setup)
