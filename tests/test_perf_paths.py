@@ -181,6 +181,8 @@ def test_simd_reference_ends_in_the_fast_state(tmp_path, n):
 
 
 class _Capture:
+    snapshot_format = "csv"  # RunWriter.snapshot's text rows
+
     def __init__(self):
         self._snap = io.StringIO()
 

@@ -45,8 +45,9 @@ def test_make_j2_sweep_killed_then_resumed(tmp_path):
         time.sleep(rng.uniform(2.0, 5.0))
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
-        for d in (tmp_path / "runs" / "kill").iterdir():
-            if not d.name.startswith("."):
+        killed = tmp_path / "runs" / "kill"
+        for d in (killed.iterdir() if killed.exists() else ()):  # on a busy machine the
+            if not d.name.startswith("."):                         # kill may come first
                 assert rundir.is_complete(d), d  # a final name is always a whole run
     proc = run_cmd(cmd, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]
