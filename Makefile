@@ -1,10 +1,10 @@
 # Cascade crack in a chain of beads: YADE plugin, fast engine, sweeps, figures, reports.
 # Every Python here runs on the system interpreter YADE uses (Debian packages only).
 #
-# Variables (ENGINE, N, ALPHA, OUT, ARGS, SWEEP, ALPHAS, NS, GRID, EXECUTOR, DASK_*, JOBS, ...)
-# reach the programs as data: make passes them in the environment and every recipe that
-# takes one runs `make_entry.py TARGET`, which reads them (never a shell: any character is
-# data). PY and YADE name the programs themselves.
+# Variables reach the programs as data, exactly as typed: each one of VARS is exported
+# unexpanded (make would expand a $(shell ...) in it when exporting it), every recipe that
+# takes one runs `make_entry.py TARGET`, which reads it from the environment, and no
+# shell ever sees it. PY names the interpreter itself.
 PY      := /usr/bin/python3
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT_PKGS := yade python3-numpy python3-scipy python3-pandas python3-matplotlib \
@@ -12,6 +12,9 @@ APT_PKGS := yade python3-numpy python3-scipy python3-pandas python3-matplotlib \
             python3-distributed python3-dask python3-pyflakes chromium ffmpeg \
             xvfb xauth imagemagick libgl1-mesa-dri liggghts
 ENTRY   := $(PY) make_entry.py
+VARS    := ENGINE N ALPHA OUT ARGS SWEEP ALPHAS NS GRID EXECUTOR DASK_SCHEDULER DASK_FILE \
+           DASK_WORKERS JOBS SWEEP_ROOT SWEEP_RESULTS THETA DIR
+$(foreach v,$(VARS),$(eval override export $(v) := $$(value $(v))))
 
 .PHONY: help deps test test-quick test-all run chain sweep aggregate batch-table paper \
         figures crosscheck report report-check bench clean gui-check theory \
@@ -78,10 +81,6 @@ bridges-example: deps  ## the 3D wet agglomerate (runs/wet-agglomerate) and its 
 bridges-bench: deps  ## µs per step of the 3D capillary engine vs YADE native, N = 100, 1000, 4000
 	@$(ENTRY) bridges-bench
 
-# make exports a command-line variable expanded ($(shell ...) in it would run): these keep
-# their text as it was given, unexpanded, and export it so
-override export THETA := $(value THETA)
-override export DIR := $(value DIR)
 yade-capillary-files: deps  ## YADE's capillary files M(r=1..10) + README.txt for contact angle THETA (deg) into DIR (default runs/yade-capillary-files/theta-THETA), ~1 min
 	@$(ENTRY) yade-capillary-files
 

@@ -98,7 +98,8 @@ class RunSpec:
 
     @functools.cached_property
     def derived(self):
-        return derive(self.params)
+        from . import engines
+        return engines.engine(self.engine).derive(self.params)
 
 
 def flag(name):
