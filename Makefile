@@ -1,10 +1,10 @@
 # Cascade crack in a chain of beads: YADE plugin, fast engine, sweeps, figures, reports.
 # Every Python here runs on the system interpreter YADE uses (Debian packages only).
 #
-# Variables (ENGINE, N, ALPHA, OUT, ARGS, SWEEP, ALPHAS, NS, GRID, EXECUTOR, DASK_*, JOBS, ...)
-# reach the programs as data: make passes them in the environment and every recipe that
-# takes one runs `make_entry.py TARGET`, which reads them (never a shell: any character is
-# data). PY and YADE name the programs themselves.
+# Variables reach the programs as data, exactly as typed: each one of VARS is exported
+# unexpanded (make would expand a $(shell ...) in it when exporting it), every recipe that
+# takes one runs `make_entry.py TARGET`, which reads it from the environment, and no
+# shell ever sees it. PY names the interpreter itself.
 PY      := /usr/bin/python3
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT_PKGS := yade python3-numpy python3-scipy python3-pandas python3-matplotlib \
@@ -13,10 +13,14 @@ APT_PKGS := yade python3-numpy python3-scipy python3-pandas python3-matplotlib \
             xvfb xauth imagemagick libgl1-mesa-dri liggghts \
             build-essential cmake libopenmpi-dev openmpi-bin ccache
 ENTRY   := $(PY) make_entry.py
+VARS    := ENGINE N ALPHA OUT ARGS SWEEP ALPHAS NS GRID EXECUTOR DASK_SCHEDULER DASK_FILE \
+           DASK_WORKERS JOBS SWEEP_ROOT SWEEP_RESULTS THETA DIR
+$(foreach v,$(VARS),$(eval override export $(v) := $$(value $(v))))
 
 .PHONY: help deps liggghts-bagheri liggghts-agreement test test-quick test-all run chain sweep aggregate batch-table paper \
         figures crosscheck report report-check bench clean gui-check theory \
-        bridges-example bridges-bench dask-scheduler dask-worker
+        bridges-example bridges-bench dask-scheduler dask-worker \
+        yade-capillary-files yade-capillary-oracle capillarity-bench
 
 help:  ## this list
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 18
@@ -49,7 +53,7 @@ test-all: deps  ## test, plus the slow tier (equivalence matrices, long hypothes
 run: deps  ## the default chain in YADE: n = 32, alpha = 1.5, output in runs/, with a picture
 	@$(ENTRY) run
 
-chain: deps  ## one chain: ENGINE (make_entry.py: fast, yade, yade-mindlin, yade-native, liggghts, liggghts-easo, liggghts-bagheri), N, ALPHA, OUT, ARGS="--option value ..."
+chain: deps  ## one chain: ENGINE (make_entry.py: fast, yade, yade-mindlin, yade-capillarity, yade-native, liggghts, liggghts-easo, liggghts-bagheri), N, ALPHA, OUT, ARGS="--option value ..."
 	@$(ENTRY) chain
 
 sweep: deps  ## run a parameter grid SWEEP, ALPHAS, NS, GRID="key=list ...", ENGINE, ARGS (resumable; make -jN)
@@ -84,6 +88,15 @@ bridges-example: deps  ## the 3D wet agglomerate (runs/wet-agglomerate) and its 
 
 bridges-bench: deps  ## µs per step of the 3D capillary engine vs YADE native, N = 100, 1000, 4000
 	@$(ENTRY) bridges-bench
+
+yade-capillary-files: deps  ## YADE's capillary files M(r=1..10) + README.txt for contact angle THETA (deg) into DIR (default runs/yade-capillary-files/theta-THETA), ~1 min
+	@$(ENTRY) yade-capillary-files
+
+yade-capillary-oracle: deps  ## the bridges of the capillary files against YADE's own solver (solveLiqBridge.py, installed with yade)
+	@$(ENTRY) yade-capillary-oracle
+
+capillarity-bench: deps  ## µs per step of YADE's capillary law (with these files) vs CapillaryBridges, N = 1000 and 4000
+	@$(ENTRY) capillarity-bench
 
 gui-check: deps  ## the GUI headless under Xvfb: screenshots checked from pixels, data = batch bytes
 	$(PY) -m pytest -q -p no:cacheprovider tests/test_gui.py

@@ -159,6 +159,14 @@ TARGETS = {
     "bridges-bench": lambda env: [[*YADE, script("bench", "bridges_bench.py"),
                                    *words("ARGS", env)]],
     "bench": lambda env: [[PY, script("bench", "bench.py"), *words("ARGS", env)]],
+    # THETA and DIR are read by the command itself (--from-environment), so that its
+    # errors name them
+    "yade-capillary-files": lambda env: [[PY, script("model", "yade_capillary_files.py"),
+                                          "--from-environment"]],
+    "yade-capillary-oracle": lambda env: [[PY, script("postprocess", "capillary_oracle.py"),
+                                           *words("ARGS", env)]],
+    "capillarity-bench": lambda env: [[*YADE, script("bench", "capillarity_bench.py"),
+                                       *words("ARGS", env)]],
     "dask-scheduler": dask_scheduler,
     "dask-worker": dask_worker,
 }

@@ -80,7 +80,7 @@ def main(argv, prog, description, starts, prepare=None):
         family = [engines.engine(name) for name in starts]
         params, output, engine = options.parse_args(argv, prog, description, family=family)
         start = starts[engine.name]
-        derived = parameters.derive(params)
+        derived = engine.derive(params)
         parameters.check_work(params, derived, output.max_work)
         out = Path(output.out) if output.out else outcome.default_out(params, engine.name)
         parameters.check_writable(out)
@@ -88,6 +88,8 @@ def main(argv, prog, description, starts, prepare=None):
     except ParameterError as exc:
         options.fail(exc)
         return 2
+    except KeyboardInterrupt as exc:   # a signal while deriving (some engines take seconds)
+        return interrupted(exc)
     try:
         return start(params, derived, output, out, prepared)
     except KeyboardInterrupt as exc:

@@ -28,7 +28,9 @@ class Engine:
     those of one command (e.g. ("--contact", "yade-mindlin")); defaults: {parameter:
     value} used when a run does not give one; allowed: {parameter: values, or a
     callable giving them} the engine can run, with why[parameter] saying why no other;
-    vtk: writes VTK files (--vtk-every); batched: sweeps run many chains in one call.
+    vtk: writes VTK files (--vtk-every); batched: sweeps run many chains in one call;
+    derivation: "module:function" of this package giving the run's Derived from its
+    ChainParams when its force curve is not the law's own ("": parameters.derive).
     """
     name: str
     about: str
@@ -39,6 +41,7 @@ class Engine:
     why: dict = field(default_factory=dict)
     vtk: bool = True
     batched: bool = False
+    derivation: str = ""
 
     def values(self, name):
         """The values of parameter `name` this engine runs (None: any valid one)."""
@@ -59,6 +62,16 @@ class Engine:
         if output is not None and output.vtk_every and not self.vtk:
             raise ParameterError("--vtk-every", f"the {self.name} engine writes no VTK files",
                                  "0 (the yade engine writes them)")
+
+    def derive(self, params):
+        """The Derived quantities of a run of this engine (ParameterError if it cannot
+        run these parameters: e.g. an alpha at which its law holds no bridge)."""
+        import importlib
+        if not self.derivation:
+            from . import parameters
+            return parameters.derive(params)
+        module, function = self.derivation.split(":")
+        return getattr(importlib.import_module(f".{module}", __package__), function)(params)
 
     def argv(self, root):
         """The command of one chain with absolute paths under `root` (options to follow)."""
@@ -90,6 +103,20 @@ ENGINES = {e.name: e for e in (
     Engine("yade-mindlin", "YADE's Hertz-Mindlin contact with this project's capillary bridges",
            YADE + ("yade-scripts/chain.py",), selector=("--contact", "yade-mindlin"),
            allowed=_ABSOLUTE, why=_WHY_ABSOLUTE),
+    Engine("yade-capillarity", "YADE's own capillary law (Law2_ScGeom_CapillaryPhys_Capillarity) "
+           "on Hertz-Mindlin, with this project's capillary files, at the suction that gives "
+           "the paper's volume at S0",
+           YADE + ("yade-scripts/chain.py",), selector=("--contact", "yade-capillarity"),
+           defaults={"capillary": "young-laplace"},
+           allowed={"capillary": ("young-laplace",), "rupture": ("willett",),
+                    "allow_extrapolation": (False,), **_ABSOLUTE},
+           why={"capillary": "YADE's capillary law applies its capillary files, exact "
+                             "Young-Laplace bridges at a fixed suction",
+                "rupture": "YADE's capillary law breaks a bridge where its files end at the "
+                           "suction (the stability limit); alpha is measured against "
+                           "Willett's S_r",
+                "allow_extrapolation": "this engine runs no fitted law", **_WHY_ABSOLUTE},
+           derivation="suction_chain:derive"),
     Engine("yade-native", "YADE's own ViscElCapMat liquid bridges",
            YADE + ("yade-scripts/native_chain.py",),
            defaults={"capillary": "willett-numeric", "reform_bridges": True, "end": "settled"},

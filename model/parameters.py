@@ -98,7 +98,8 @@ class RunSpec:
 
     @functools.cached_property
     def derived(self):
-        return derive(self.params)
+        from . import engines
+        return engines.engine(self.engine).derive(self.params)
 
 
 def flag(name):
@@ -330,8 +331,12 @@ _PHYSICAL = ("radius", "volume", "theta_deg", "density", "young", "poisson", "ga
              "dissipation", "alpha", "dt")
 
 
-def derive(p):
+def derive(p, table=None):
     """Derived quantities of validated ChainParams `p` (SI, Derived).
+
+    table: for a tabulated law (--capillary young-laplace), a (2, N) gap/force table
+    (m, N) to use instead of the law's own (an engine whose bridges follow another
+    curve, e.g. YADE's capillary law at a fixed suction, model/suction_chain.py).
 
     Every failure becomes a one-line ParameterError naming the option the
     user gave: an arithmetic failure (overflow, a domain error), a
@@ -340,7 +345,7 @@ def derive(p):
     the request, noise that overlaps spheres, a dt above the stability limit.
     """
     try:
-        return _checked(_derive(p), p)
+        return _checked(_derive(p, table), p)
     except ParameterError as exc:
         if exc.param.lstrip("-") in _LAW_NAMES or exc.param in ("table",):
             raise _blame(p, exc.problem) from None
@@ -406,7 +411,7 @@ def check_work(params, derived, max_work):
                              "a smaller --t-max or --n, a larger --dt, or a larger --max-work")
 
 
-def _derive(p):
+def _derive(p, table=None):
     theta = math.radians(p.theta_deg)
     R = p.radius
     mass = 4.0 / 3.0 * math.pi * R ** 3 * p.density
@@ -416,7 +421,8 @@ def _derive(p):
     if not p.naive_spacing:
         spacing = exact_spacing(spacing)
     S0 = spacing - 2.0 * R
-    table = capillary_table(p, S_r)
+    if table is None or not capillary.law(p.capillary).tabulated:
+        table = capillary_table(p, S_r)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExtrapolationWarning)
         law, coeffs, f_contact, table = capillary.prepare(p.capillary, p.volume, R, theta,

@@ -9,7 +9,8 @@ cut at t = 0; the fragmentation cascade is simulated until every intact
 bridge has collapsed (SPEC.md). Forces come from contact-laws/ through the
 plugin engine in bridge_engine.py (--contact yade-mindlin: YADE's own
 Hertz-Mindlin contact with capillary_bridges.py, engine "yade-mindlin",
-mindlin_chain.py).
+mindlin_chain.py; --contact yade-capillarity: YADE's own capillary law with this
+project's capillary files, engine "yade-capillarity", capillarity_chain.py).
 Exit status: 0 done, 1 output failed, 2 bad input (one line on stderr,
 nothing written), 3 numerical failure.
 """
@@ -28,6 +29,7 @@ from model import command  # noqa: E402
 import gui  # noqa: E402
 from model import outcome, parameters, provenance, rundir  # noqa: E402
 import scene  # noqa: E402
+import capillarity_chain  # noqa: E402
 import mindlin_chain  # noqa: E402
 from bridge_engine import BridgeEngine  # noqa: E402
 
@@ -52,10 +54,13 @@ def start(params, derived, output, out, _prepared=None):
 
 
 def main(argv):
-    """--contact picks the engine (model/engines.py): hertz, the plugin (default), or
-    yade-mindlin, YADE's Hertz-Mindlin with this project's capillary bridges."""
+    """--contact picks the engine (model/engines.py): hertz, the plugin (default),
+    yade-mindlin, YADE's Hertz-Mindlin with this project's capillary bridges, or
+    yade-capillarity, YADE's own capillary law with this project's capillary files."""
     return command.main(argv, PROG, DESCRIPTION, {ENGINE: start,
-                                                  mindlin_chain.ENGINE: mindlin_chain.start_chain})
+                                                  mindlin_chain.ENGINE: mindlin_chain.start_chain,
+                                                  capillarity_chain.ENGINE:
+                                                  capillarity_chain.start})
 
 
 if __name__ == "__main__":
