@@ -355,7 +355,11 @@ def test_signal_leaves_no_temp_dir_and_no_process(binary, tmp_path, sig, ranks):
     time.sleep(0.5)
     assert _ours(str(tmp_path)) == []
     assert list(tmp_path.iterdir()) == []
-    assert _scratch() <= before  # no MPI session directory, no shared-memory file left
+    # no MPI session directory, no shared-memory file left: they live in the run's scratch
+    # (other tests may run LIGGGHTS meanwhile: only this run's own scratch is looked for)
+    new = _scratch() - before
+    assert not [p for p in new if f"cascade-mpi-{proc.pid}-" in p or "cascade-mpi-" not in p]
+    assert not [p for p in os.listdir("/tmp") if p.startswith(f"cascade-mpi-{proc.pid}-")]
 
 
 def _scratch():
