@@ -4,18 +4,20 @@ The plugin chain (chain.py), the plain-YADE chain (native_chain.py), the
 tests and the benchmarks build their scenes from these pieces, so the
 spheres, masses, fixed ends, time step and engine order are the same
 everywhere: O.engines = [ForceResetter, <middle engines>, PyRunner(monitor),
-NewtonIntegrator, (VTKRecorder)].
+(ChainRecorder: ParaView files), NewtonIntegrator].
 """
 import builtins
 import os
 import sys
+from pathlib import Path
 
 import yade
 import yade.runtime
 from yade import utils
-from yade.wrapper import ForceResetter, NewtonIntegrator, PyRunner, VTKRecorder
+from yade.wrapper import ForceResetter, NewtonIntegrator, PyRunner
 
 from model import command
+from scene_record import ChainRecorder
 from errors import NumericalError, ParameterError
 
 O = yade.Omega()
@@ -43,16 +45,18 @@ def add_spheres(params, derived, positions, material):
 
 def set_engines(derived, middle=(), label="monitor", vtk_every=0, vtk_prefix=None):
     """O.dt and O.engines: ForceResetter, `middle`, the monitor's PyRunner (labelled
-    `label`), NewtonIntegrator without damping or gravity, and a VTKRecorder if asked."""
+    `label`), the ParaView recorder if asked (vtk_every steps, files vtk_prefix*: spheres
+    with fragment ids, intact bridges with force, gap, volume; scene_record.ChainRecorder)
+    and NewtonIntegrator without damping or gravity."""
     O.dt = derived.dt
     engines = [ForceResetter(), *middle,
                PyRunner(command=MONITOR_SLOT + ".step()", iterPeriod=1, initRun=True,
-                        label=label),
-               NewtonIntegrator(damping=0.0, gravity=(0, 0, 0))]
+                        label=label)]
     if vtk_every:
-        engines.append(VTKRecorder(iterPeriod=vtk_every, fileName=str(vtk_prefix),
-                                   recorders=["spheres", "velocity"]))
-    O.engines = engines
+        prefix = Path(vtk_prefix)
+        engines.append(ChainRecorder(prefix.parent, prefix.name, vtk_every,
+                                     lambda: getattr(builtins, MONITOR_SLOT)).runner())
+    O.engines = engines + [NewtonIntegrator(damping=0.0, gravity=(0, 0, 0))]
 
 
 def build_chain(params, derived, x0, vtk_every=0, vtk_prefix=None):
