@@ -69,6 +69,60 @@ def pythonpath():
     return os.pathsep.join(str(p) for p in import_roots())
 
 
+def top_level_names():
+    """Every top-level import name the import roots provide: the modules of the bare
+    folders, the packages and the modules at the root (layout, make_entry, ...)."""
+    names = set(module_folders())
+    names.update(p.stem for p in ROOT.glob("*.py"))
+    return names
+
+
+def _ours(module):
+    """True if `module` was loaded from this checkout."""
+    where = getattr(module, "__file__", None) or ""
+    paths = list(getattr(module, "__path__", None) or ()) + ([where] if where else [])
+    root = str(ROOT) + os.sep
+    return any(os.path.abspath(p).startswith(root) for p in paths)
+
+
+def isolated_import(names, user_path, keep=(), held=None):
+    """Import the modules `names` (and what they import) with the project's import roots
+    first on sys.path, then give the importing program its own names back; returns the
+    modules, in the order of `names`. For a user's script (cascade_bridges.py):
+
+    * `user_path`: sys.path as the user had it; afterwards sys.path is that list, in
+      that order, with the import roots appended at its end (once each);
+    * a module of one of the project's names (top_level_names()) that the user had
+      imported from elsewhere (their own scene.py) is set aside during the import and
+      put back after it; `held`: more such modules the caller already set aside;
+    * the project's modules under those names (and their submodules) are removed from
+      sys.modules afterwards, except `keep` (e.g. "cascade_bridges"), so a later
+      `import scene` resolves to the user's file. The imported modules keep their
+      references to each other, so they work as imported: which is why nothing they
+      import may be imported lazily inside a function (tests/test_cascade_bridges.py).
+    """
+    import importlib
+    project = top_level_names()
+    stash = dict(held or {})
+    for key in list(sys.modules):
+        if key.split(".")[0] in project and not _ours(sys.modules[key]):
+            stash[key] = sys.modules.pop(key)
+    try:
+        activate()
+        modules = [importlib.import_module(name) for name in names]
+    finally:
+        roots = [str(p) for p in import_roots()]
+        inside = {os.path.abspath(r) for r in roots + [str(ROOT / f) for f in PACKAGES]}
+        sys.path[:] = [p for p in user_path if os.path.abspath(p or os.curdir) not in inside] \
+            + roots
+        for key in list(sys.modules):
+            if key.split(".")[0] in project and key.split(".")[0] not in keep \
+                    and _ours(sys.modules[key]):
+                del sys.modules[key]
+        sys.modules.update(stash)
+    return modules
+
+
 def layer_of(folder):
     """Index of `folder`'s layer (None for tests and other folders)."""
     for i, (_, folders) in enumerate(LAYERS):

@@ -21,6 +21,7 @@ from typing import Callable
 
 import numpy as np
 
+import young_laplace  # module level: no function-level import (cascade_bridges.py)
 from errors import ExtrapolationWarning, ParameterError
 
 N_COEFFS = 6
@@ -94,7 +95,6 @@ def rupture_distance(V, R, theta, model="willett"):
         raise ParameterError("model", f"unknown rupture model {model!r}", ", ".join(RUPTURE_MODELS))
     _check_physical(V, R, theta)
     if model == "young-laplace":
-        import young_laplace  # scipy, loaded only when the exact bridge is asked for
         return young_laplace.rupture_distance(V, R, theta)
     V, R, theta = (np.asarray(a, dtype=float) for a in (V, R, theta))
     cube = np.cbrt(V)
@@ -253,13 +253,11 @@ def _tabulated_force(S, c, table):
 
 
 def _young_laplace_curve(S, V, R, theta, gamma):
-    import young_laplace
     return young_laplace.force_curve(S, V, R, theta, gamma)
 
 
 def _young_laplace_slope(S, c, table, V, R, theta, gamma):
     # the slope of the exact force curve, not of its piecewise-linear table
-    import young_laplace
     S = np.asarray(S, dtype=float)
     out = young_laplace.force_slope(np.atleast_1d(S), V, R, theta, gamma).reshape(S.shape)
     return out[()] if out.ndim == 0 else out
