@@ -10,7 +10,7 @@ SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT_PKGS := yade python3-numpy python3-scipy python3-pandas python3-matplotlib \
             python3-pytest python3-pytest-xdist python3-numba python3-hypothesis python3-tqdm \
             python3-distributed python3-dask python3-pyflakes chromium ffmpeg \
-            xvfb xauth imagemagick libgl1-mesa-dri liggghts
+            xvfb xauth imagemagick libgl1-mesa-dri liggghts python3-vtk9
 ENTRY   := $(PY) make_entry.py
 
 .PHONY: help deps test test-quick test-all run chain sweep aggregate batch-table paper \

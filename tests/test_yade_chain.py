@@ -131,7 +131,7 @@ def test_alpha_2_finishes_quickly(tmp_path):
 def test_vtk_output(tmp_path):
     proc = chain_yade("--n", 5, "--alpha", 2, "--vtk-every", 500, "--out", tmp_path / "r")
     assert proc.returncode == 0, proc.stderr
-    files = sorted((tmp_path / "r" / "vtk").glob("chain-spheres.*.vtu"))
+    files = sorted((tmp_path / "r" / "vtk").glob("chain-spheres-*.vtp"))  # test_paraview.py
     assert len(files) >= 2 and files[0].stat().st_size > 500
 
 
