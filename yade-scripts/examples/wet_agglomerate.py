@@ -23,6 +23,8 @@ Writes into --out (default runs/wet-agglomerate):
                  z_centre_m, wall_ms (engine's own time per step)
   snapshots.npz  positions, radii and fragment ids at --frames instants (for the picture)
   summary.json   parameters, the engine's counters, the final fragment sizes
+  vtk/           with --vtk-every N: ParaView files (spheres.pvd, bridges.pvd;
+                 yade-scripts/scene_record.py)
 Draw docs/bridges-example.png with
     /usr/bin/python3 yade-scripts/examples/plot_wet_agglomerate.py runs/wet-agglomerate
 """
@@ -52,6 +54,8 @@ from yade.wrapper import (Bo1_Sphere_Aabb, Bo1_Wall_Aabb, ForceResetter,  # noqa
 
 import hertz  # noqa: E402
 from capillary_bridges import CapillaryBridges, effective_radius  # noqa: E402
+from model.clusters import body_clusters  # noqa: E402
+from scene_record import SceneRecorder  # noqa: E402
 from hertz import mindlin_betan  # noqa: E402
 from errors import ParameterError  # noqa: E402
 
@@ -83,7 +87,12 @@ def parse(argv):
     ap.add_argument("--seed", type=int, default=1, help="seed of the radii")
     ap.add_argument("--stats-every", type=int, default=200, help="bridges.csv period, steps")
     ap.add_argument("--frames", type=int, default=8, help="snapshots for the picture")
+    ap.add_argument("--vtk-every", type=int, default=0,
+                    help="ParaView files (OUT/vtk: spheres.pvd, bridges.pvd) every N steps "
+                         "(0: none)")
     args = ap.parse_args(argv)
+    if args.vtk_every < 0:
+        raise ParameterError("--vtk-every", f"got {args.vtk_every}", "integer >= 0")
     for name in ("steps", "stats_every", "frames"):
         if getattr(args, name) < 1:
             raise ParameterError("--" + name.replace("_", "-"), f"got {getattr(args, name)}",
@@ -97,18 +106,8 @@ def parse(argv):
     return args
 
 
-def fragments(n, pairs):
-    """Fragment id of every sphere: connected components of the bridge graph."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    if not len(pairs):
-        return np.arange(n)
-    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    return connected_components(g, directed=False)[1]
-
-
-def build(args):
-    """The scene; returns (bridges, sphere ids, dt)."""
+def build(args, out):
+    """The scene; returns (bridges, sphere ids, dt, detection factor)."""
     O.reset()
     r = args.radius
     rng = np.random.default_rng(args.seed)
@@ -137,6 +136,10 @@ def build(args):
     m = density * 4.0 / 3.0 * math.pi * r_min ** 3
     kno = float(hertz.stiffness(args.young, poisson, r_min, r_min))
     dt = float(hertz.contact_time(4 * max(args.speed, 0.1), kno, m / 2)) / 50
+    vtk = []
+    if args.vtk_every:   # ParaView frames, recorded after the bridge forces of the step
+        vtk = [SceneRecorder(bridges, every=args.vtk_every, vtk=out / "vtk", spheres=ids,
+                             events=None).runner()]
     O.engines = [
         ForceResetter(),
         InsertionSortCollider([Bo1_Sphere_Aabb(aabbEnlargeFactor=f), Bo1_Wall_Aabb()]),
@@ -145,6 +148,7 @@ def build(args):
                         [Ip2_FrictMat_FrictMat_MindlinPhys(betan=mindlin_betan(args.restitution))],
                         [Law2_ScGeom_MindlinPhys_Mindlin(neverErase=True)]),
         bridges.runner(),
+        *vtk,
         PyRunner(command="_agglomerate_monitor.step()", iterPeriod=1, initRun=True,
                  label="agglomerateMonitor"),
         NewtonIntegrator(gravity=(0, 0, -9.81), damping=0.0),
@@ -167,10 +171,8 @@ class Monitor:
         self.done = False
 
     def fragment_ids(self):
-        pairs = self.bridges.bridged_pairs()
-        index = np.full(len(O.bodies), -1)
-        index[self.ids] = np.arange(self.ids.size)
-        return fragments(self.ids.size, index[pairs] if len(pairs) else pairs)
+        """Liquid-bonded fragment of every sphere (model/clusters.py)."""
+        return body_clusters(self.ids, self.bridges.bridged_pairs())
 
     def step(self):
         k = O.iter
@@ -209,7 +211,7 @@ def main(argv):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     try:
-        bridges, ids, dt, factor = build(args)
+        bridges, ids, dt, factor = build(args, out)
     except ParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
