@@ -263,3 +263,16 @@ def test_live_plots_show_front_ruptures_energy(gui_run):
              "energy (green)": (g > 0.35) & (r < 0.2) & (b < 0.2)}
     for label, mask in lines.items():
         assert mask.sum() > 150, f"no {label} line in the live plot"
+
+
+@pytest.mark.yade
+def test_summary_before_the_end_says_the_run_has_not_finished():
+    """chain.summary at the prompt before the end: a sentence, not None (no window needed)."""
+    from conftest import yade_json
+    res = yade_json("gui_summary.py")
+    assert "the run has not finished yet" in res["repr"] and "step 0" in res["repr"]
+    assert res["bool"] is False and "chain.events: the run has not finished" in res["events"]
+    for what in ("summary", "events", "final"):
+        assert res[what + "_error"].startswith(f"chain.{what}: the run has not finished yet")
+    assert res["after"] == 3
+    assert "did not complete, nothing was written" in res["failed"]

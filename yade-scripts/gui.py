@@ -129,6 +129,47 @@ def _keep_interactive_backend():
         plt.switch_backend("QtAgg")
 
 
+class NotFinished:
+    """What chain.summary, chain.events and chain.final are until the run has ended: it
+    says so when shown, is false, and raises RuntimeError with that sentence when used
+    as data (chain.summary["n_fragments"] before the end)."""
+
+    def __init__(self, session, what):
+        self._session, self._what = session, what
+
+    def _message(self):
+        s = self._session
+        if s.ended:
+            return (f"chain.{self._what}: the run did not complete, nothing was written to "
+                    f"{s.out}")
+        state = "running" if O.running else "paused"
+        return (f"chain.{self._what}: the run has not finished yet ({state}, step "
+                f"{s.step()}, t = {s.time():.4g} s); it is filled in when the run ends "
+                "(chain.ended)")
+
+    def __repr__(self):
+        return self._message()
+
+    __str__ = __repr__
+
+    def __bool__(self):
+        return False
+
+    def __getitem__(self, key):
+        raise RuntimeError(self._message())
+
+    def __len__(self):
+        raise RuntimeError(self._message())
+
+    def __iter__(self):
+        raise RuntimeError(self._message())
+
+    def __getattr__(self, name):
+        if name.startswith("_"):   # Python's and IPython's probes: a plain AttributeError
+            raise AttributeError(name)
+        raise RuntimeError(self._message())
+
+
 class Session:
     """The chain run in the GUI, as `chain` at YADE's prompt.
 
@@ -137,6 +178,7 @@ class Session:
         chain.hold_when = f     pause once f(engine) is true (checked every chain.period
                                 steps, paused within 1/30 s); O.run() resumes
         chain.screenshot(path)  PNG of the 3D view (what='plot': the live plots)
+        chain.summary           says that the run has not finished (NotFinished)
     After the run (chain.ended):
         chain.summary           the summary dict (summary.json)
         chain.events            events.csv as a pandas DataFrame
@@ -154,7 +196,7 @@ class Session:
         self.hold_when = None
         self._hold_asked = False
         self.ended = False          # finish has run (the run directory is written, or failed)
-        self.summary = self.events = self.final = None
+        self._data = {}             # summary, events, final once the run is written
         self.view = self.widget = self.label = self.legend = self.figure = None
         self._engine_done = False   # set in YADE's loop by engine.on_finish
         self._timer = None
@@ -171,6 +213,20 @@ class Session:
         self._bridges = []          # the interactions drawn as bridges
         self._force_lo = self._force_hi = None
         self.period = max(20, n)    # steps between two ticks
+
+    summary = property(lambda self: self._got("summary"), lambda self, v: self._put("summary", v),
+                       doc="summary.json of the run (a dict), once it has ended")
+    events = property(lambda self: self._got("events"), lambda self, v: self._put("events", v),
+                      doc="events.csv of the run (a DataFrame), once it has ended")
+    final = property(lambda self: self._got("final"), lambda self, v: self._put("final", v),
+                     doc="final.csv of the run (a DataFrame), once it has ended")
+
+    def _got(self, what):
+        value = self._data.get(what)
+        return NotFinished(self, what) if value is None else value
+
+    def _put(self, what, value):
+        self._data[what] = value
 
     def __repr__(self):
         state = ("ended" if self.ended else "running" if O.running else "paused")
@@ -596,7 +652,7 @@ class Session:
     def _draw_final(self, plt):
         from matplotlib.collections import PatchCollection
         from matplotlib.patches import Circle
-        if self.final is None:
+        if isinstance(self.final, NotFinished):
             raise RuntimeError("the run has not ended yet (see chain.ended)")
         um, R = 1e6, self.params.radius * 1e6
         x = self.final["x_m"].to_numpy() * um
