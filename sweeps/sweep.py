@@ -5,6 +5,7 @@
         [--executor local|dask --scheduler ADDRESS] [chain options ...]
     /usr/bin/python3 sweeps/sweep.py aggregate NAME     # results/NAME.csv
     /usr/bin/python3 sweeps/sweep.py table NAME [...]   # a yade-batch table of the grid
+                                                        # (engine yade unless --engine)
 
 Every grid point is one run directory runs/sweeps/NAME/<engine>-n<N>-a<ALPHA>-<hash>,
 the hash covering every input, so a point is done exactly when its directory
@@ -13,6 +14,7 @@ worker skips complete points, removes leftovers of dead writers and redoes
 the rest. Chain options (e.g. --theta-deg 20) apply to every point.
 """
 import os
+import shlex
 import sys
 from pathlib import Path
 
@@ -24,6 +26,7 @@ from model import command  # noqa: E402
 from sweeps import executors, grids  # noqa: E402
 from model import options, rundir  # noqa: E402
 from sweeps import studies  # noqa: E402
+from model import engines  # noqa: E402
 from model.engines import ENGINES  # noqa: E402
 from errors import ParameterError  # noqa: E402
 
@@ -108,8 +111,9 @@ def main(argv):
     ap.add_argument("--ns", default=grids.PAPER_NS, help="chain lengths n (a list)")
     ap.add_argument("--grid", action="append", metavar="KEY=LIST",
                     help="another swept option, e.g. theta_deg=10,20,30 (repeatable)")
-    ap.add_argument("--engine", choices=tuple(ENGINES), default="fast",
-                    help="which engine runs the points")
+    ap.add_argument("--engine", choices=tuple(ENGINES), default=None,
+                    help="which engine runs the points (default: fast; for table: yade, "
+                         "a table is run by YADE)")
     ap.add_argument("--jobs", default=None,
                     help="parallel local workers (default: N of make -jN, else 1)")
     ap.add_argument("--executor", choices=("local", "dask"), default="local",
@@ -129,6 +133,10 @@ def main(argv):
         named = len(argv) > 1 and not str(argv[1]).startswith("-")
         args, extra = ap.parse_known_args(argv[:1] + argv[2 if named else 1:])
         args.name = argv[1] if named else None
+        if args.engine is None:
+            args.engine = "yade" if args.command == "table" else "fast"
+        if args.command == "table":
+            batch_script(args.engine)
         _check_dir(args.results, "--results")
         _check_dir(args.root, "--root")
         if args.command == "aggregate":
@@ -169,15 +177,41 @@ def main(argv):
         return 1
 
 
+def batch_script(engine):
+    """The script yade-batch runs a table of `engine` with (a path relative to the root);
+    ParameterError for an engine that is not a YADE script's default (a table row cannot
+    carry a selector option such as --contact)."""
+    record = engines.engine(engine)
+    script = record.command[-1]
+    family = engines.family(script)
+    usable = [e.name for e in ENGINES.values() if e.command[:1] == ("yade",)
+              and engines.family(e.command[-1])[0] is e]
+    if record.command[:1] != ("yade",) or family[0] is not record:
+        raise ParameterError("--engine", f"{engine}: a yade-batch table runs a YADE script with "
+                             "its default engine", ", ".join(usable))
+    return script
+
+
+def batch_command(table, script, log_dir):
+    """The yade-batch command line that runs `table` (logs in log_dir, which must exist:
+    Debian's yade-batch does not create it, and hangs when a job cannot write its log)."""
+    return " ".join(shlex.quote(str(a)) for a in (
+        "yade-batch", "--job-threads=1", "--log", f"{log_dir}/@.log", table,
+        layout.ROOT / script))
+
+
 def _do(args, name, points, jobs):
     if args.command == "list":
         print("\n".join(p.out for p in points))
         return 0
     if args.command == "table":
         path = args.table or str(Path(args.results) / f"{name}.table")
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
         aggregate.write_batch_table(points, path)
-        print(f"{path}: {len(points)} rows; run with: yade-batch --log '{args.root}/{name}/"
-              f"@.log' {path} yade-scripts/chain.py")
+        log_dir = Path(args.root) / name
+        log_dir.mkdir(parents=True, exist_ok=True)   # the logs go beside the run directories
+        print(f"{path}: {len(points)} rows ({args.engine} engine); run with:\n"
+              f"  {batch_command(path, batch_script(args.engine), log_dir)}")
         return 0
     sweep_dir = Path(args.root) / name
     sweep_dir.mkdir(parents=True, exist_ok=True)

@@ -111,3 +111,25 @@ def test_yade_batch_table_from_grid(tmp_path):
     assert all(rundir.is_complete(p.out) for p in pts)  # exactly the sweep's run directories
     rep = executors.run_sweep("tb", pts, progress=False, root=tmp_path)
     assert rep["skipped"] == 2 and rep["done"] == 0
+
+
+def test_batch_table_defaults_to_yade_and_makes_its_log_folder(tmp_path):
+    """`make batch-table` prints a yade-batch command that can run: rows of the yade
+    engine (the script it names), a log folder that exists; engines no table can run
+    are refused."""
+    import shlex
+    proc = run_cmd([PY, str(ROOT / "sweeps" / "sweep.py"), "table", "tbl", "--alphas", "2",
+                    "--ns", "5", "--root", str(tmp_path / "runs"), "--results",
+                    str(tmp_path / "results")])
+    assert proc.returncode == 0, proc.stderr
+    command = shlex.split(proc.stdout.splitlines()[-1])
+    assert command[0] == "yade-batch" and command[-1] == str(ROOT / "yade-scripts" / "chain.py")
+    from pathlib import Path
+    assert Path(command[command.index("--log") + 1]).parent.is_dir()
+    rows = (tmp_path / "results" / "tbl.table").read_text().splitlines()[1:]
+    assert len(rows) == 1 and rows[0].startswith("yade-n5-a2-")
+    for engine in ("fast", "yade-mindlin", "liggghts"):
+        bad = run_cmd([PY, str(ROOT / "sweeps" / "sweep.py"), "table", "t2", "--engine", engine,
+                       "--alphas", "2", "--ns", "5", "--root", str(tmp_path / "r2")])
+        assert bad.returncode == 2 and bad.stderr.startswith("error: --engine:"), bad.stderr
+        assert "valid: yade, yade-native" in bad.stderr
