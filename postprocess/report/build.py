@@ -15,7 +15,7 @@ from . import (appendix, claims, contact, engines, liggghts, models, native, num
                theory, yade_laws)
 from . import provenance as provenance_section
 from .context import Context, log
-from .document import Paragraph, render_html, render_md
+from .document import Items, Paragraph, Table, render_html, render_md
 
 TITLE = "Cascade crack in a chain of beads: model comparison report"
 MARKER = ".report-dir"      # marks a directory the builder made (safe to replace)
@@ -34,10 +34,27 @@ def check_out(out):
                          f"(no {MARKER}); choose another --out")
 
 
-CLAIM_WORDS = {"C1": "dimers for α ≲ 1.15", "C2": "an exponential first fragment",
-               "C3": "a broken fraction falling with α",
-               "C4": "a front-velocity minimum near α = 1.12",
-               "C5": "outcomes valid for every chain length"}
+CLAIM_WORDS = {"C1": "the paper: for α ≲ 1.15 about half the bridges break (dimers), "
+                     "independent of n",
+               "C2": "the paper: the first fragment grows nearly exponentially with α, "
+                     "independent of n",
+               "C3": "the paper: the broken fraction falls with α",
+               "C4": "the paper: the front velocity falls from α = 2 to a minimum near "
+                     "α = 1.12 and rises sharply below",
+               "C5": "this project's test (not a claim of the paper): the cut, not the "
+                     "initial noise, decides the outcome for every n up to 256"}
+# one line per claim for the summary table: {quantity id} -> its value with unit
+ONE_LINE = {"C1": "broken fraction {C1.bf_min} … {C1.bf_max} at every α ≤ 1.15; dimers end at "
+                  "α = {C1.end_min} … {C1.end_max} over n",
+            "C2": "the same L1 for every n at a fraction {C2.agree} of the α; but slope "
+                  "b = {C2.b_low} below α = 1.5, {C2.b_high} above: stepwise growth",
+            "C3": "rank correlation of the broken fraction with α ≤ {C3.rho_max} for every n",
+            "C4": "smallest velocity {C4.vmin} at α = {C4.alpha_min}; {C4.rise} times faster "
+                  "at α ≤ 1.10",
+            "C5": "a noise of {small} decides the outcome from n = {C5.n_bad_small} on; "
+                  "thermal noise ({thermal}) only up to n = {span}"}
+VERDICT_WORDS = (("holds", "hold"), ("partly", "hold in part"),
+                 ("does not hold", "do not hold"), ("not testable", "cannot be tested"))
 
 
 def _fmt(c, qid, fmt=".3g"):
@@ -45,44 +62,58 @@ def _fmt(c, qid, fmt=".3g"):
     return "n/a" if v is None or v != v else format(v, fmt)
 
 
-def summary_text(ctx):
-    """The human summary: one paragraph written from the computed verdicts and numbers."""
+def one_line(c):
+    """The summary table's line of claim c, its numbers from the claim's quantities."""
+    import re
+    text = ONE_LINE.get(c.id, "")
+    if c.id == "C5":
+        hi, lo = _fmt(c, "C5.n_ok_thermal_high", ".0f"), _fmt(c, "C5.n_ok_thermal_low", ".0f")
+        amp_lo, amp_hi = _noise(c, "thermal_low"), _noise(c, "thermal_high")
+        text = (text.replace("{small}", _noise(c, "small"))
+                .replace("{thermal}", f"{amp_lo} … {amp_hi}" if amp_lo != "n/a" else amp_hi)
+                .replace("{span}", f"{hi} … {lo}" if lo != "n/a" else hi))
+    for q in c.quantities:
+        text = text.replace("{" + q.id + "}", q.text())
+    return re.sub(r"(\S+) … \1(?=[\s;,:)]|$)", r"\1", text)   # "1.18 … 1.18" -> "1.18"
+
+
+def summary_blocks(ctx):
+    """The summary at the top: a few short sentences, the table of verdicts, then one
+    line per further finding; written from the computed verdicts and numbers."""
+    from .claims import PROJECT_TESTS
     f = ctx.facts
     cl = {c.id: c for c in f.get("claims", [])}
-    by = {}
-    for cid, c in cl.items():
-        by.setdefault(c.verdict, []).append(f"{CLAIM_WORDS.get(cid, cid)} ({cid})")
-    parts = []
-    for v, word in (("holds", "reproduced"), ("partly", "reproduced in part"),
-                    ("does not hold", "not reproduced by our tests"),
-                    ("not testable", "not testable here")):
-        if by.get(v):
-            parts.append(f"{word}: {', '.join(by[v])}")
-    text = ["**In short.** The paper's figures are empty `\\includegraphics{}` in its LaTeX "
-            "source, so every comparison here is against the paper's text, not its plots. Of "
-            "its claims as we test them, " + "; ".join(parts) + "."]
-    c2, c4, c5 = cl.get("C2"), cl.get("C4"), cl.get("C5")
-    if c2 and c2.verdict != "holds":
-        text.append(f"The first fragment does grow with α and is the same for every n, but one "
-                    f"exponential fits ln L1 only with R² = {_fmt(c2, 'C2.r2')} (one point per α), "
-                    f"with slopes {_fmt(c2, 'C2.b_low')} below α = 1.5 and "
-                    f"{_fmt(c2, 'C2.b_high')} above: the growth is stepwise.")
+    paper = [c for c in cl.values() if c.id not in PROJECT_TESTS]
+    counts = [f"{sum(c.verdict == v for c in paper)} {word}" for v, word in VERDICT_WORDS
+              if any(c.verdict == v for c in paper)]
+    own = [c for c in cl.values() if c.id in PROJECT_TESTS]
+    lead = ["**In short.** The paper's figures are empty `\\includegraphics{}` in its LaTeX "
+            "source, so every comparison here is against its text.",
+            f"Of its {len(paper)} claims, by our tests, " + ", ".join(counts) + "."]
+    if own:
+        lead.append("This project adds its own test of the paper's “validity verified for "
+                    "all results” (" + ", ".join(f"{c.id}: {c.verdict}" for c in own) + ").")
+    lead.append("One line each below; section 1 has every test and number.")
+    table = Table(["", "claim", "verdict", "in one line"],
+                  [[f"**{c.id}**", CLAIM_WORDS.get(c.id, c.claim), f"**{c.verdict}**",
+                    one_line(c)] for c in cl.values()],
+                  "The claims checked (section 1; every number with its source in appendix C)")
+    items = []
+    c4 = cl.get("C4")
     if c4 and c4.verdict != "holds":
-        text.append(f"The front velocity's smallest value is at α = {_fmt(c4, 'C4.alpha_min')}, "
-                    f"not at the paper's 1.12.")
+        items.append(f"The front velocity's smallest value is at α = {_fmt(c4, 'C4.alpha_min')}, "
+                     "not at the paper's 1.12.")
     end = f.get("end_rule")
     if end is not None:
-        v = end.values
-        text.append(f"The paper stops a run when the last bridge closes; run on until nothing "
-                    f"can break, {_fmt(end, 'E.changed', '.0f')} of "
-                    f"{_fmt(end, 'E.total', '.0f')} chains at n = 32 end with other fragments "
-                    f"(the large-α broken fraction grows by a factor {_fmt(end, 'E.bf_ratio')}); "
-                    "every number of the claims uses the paper's rule.")
+        items.append(f"Run on until nothing can break (`--end settled`) instead of the paper's "
+                     f"stop, {_fmt(end, 'E.changed', '.0f')} of {_fmt(end, 'E.total', '.0f')} "
+                     "chains at n = 32 end with other fragments; the claims use the paper's "
+                     "rule.")
     num = f.get("contact")
     if num:
-        text.append(f"The paper's A = {num['A']:.3g} s gives a restitution e(1 m/s) = "
-                    f"{num['e_paper_A']:.3f} with the clipped force ({num['e_unclipped']:.3f} "
-                    f"unclipped), not the stated 0.3, which needs A = {num['A_for_0.3']:.3g} s")
+        line = (f"The paper's A = {num['A']:.3g} s gives a restitution e(1 m/s) = "
+                f"{num['e_paper_A']:.3f} with the clipped force ({num['e_unclipped']:.3f} "
+                f"unclipped), not the stated 0.3 (that needs A = {num['A_for_0.3']:.3g} s)")
         sets = f.get("dissipation")
         if sets:
             labs = list(sets)
@@ -90,26 +121,18 @@ def summary_text(ctx):
                     if a.verdict == b.verdict]
             diff = [a.id.split("[")[0] for a, b in zip(sets[labs[0]], sets[labs[1]])
                     if a.verdict != b.verdict]
-            text[-1] += ("; at n = 32 that A leaves the verdicts of "
-                         + (", ".join(same) or "none") + " unchanged"
-                         + (f" and changes those of {', '.join(diff)}" if diff else "") + ".")
-        else:
-            text[-1] += "."
-    text.append("Beyond the paper the report compares four capillary laws and the exact "
-                "Young–Laplace bridge, runs the chain on plain YADE, checks a compiled engine "
-                "against the YADE plugin, and gives a theory of the front velocity.")
+            line += ("; at n = 32 that A leaves the verdicts of " + (", ".join(same) or "none")
+                     + " unchanged" + (f" and changes those of {', '.join(diff)}" if diff
+                                       else ""))
+        items.append(line + ".")
+    c5 = cl.get("C5")
     if c5:
-        hi, lo = _fmt(c5, "C5.n_ok_thermal_high", ".0f"), _fmt(c5, "C5.n_ok_thermal_low", ".0f")
-        amp_lo, amp_hi = _noise(c5, "thermal_low"), _noise(c5, "thermal_high")
-        span = f"{hi} … {lo}" if lo != "n/a" else hi
-        amps = f"{amp_lo} … {amp_hi}" if amp_lo != "n/a" else amp_hi
-        text.append(f"What not to trust: the outcome is decided by the cut only in short "
-                    f"chains — a displacement noise of {_noise(c5, 'small')} already decides "
-                    f"it from n = {_fmt(c5, 'C5.n_bad_small', '.0f')} on, and at a "
-                    f"thermal-motion scale ({amps}) only chains up to n = {span} are decided "
-                    "by the cut; the paper's long chains are exact-arithmetic results, not "
-                    "physical predictions.")
-    return " ".join(text)
+        items.append("What not to trust: the paper's long chains are exact-arithmetic results, "
+                     "not physical predictions (C5).")
+    items.append("Beyond the paper: four capillary laws and the exact Young–Laplace bridge, "
+                 "the chain on plain YADE and on LIGGGHTS, a compiled engine checked against "
+                 "the YADE plugin, a theory of the front velocity.")
+    return [Paragraph(" ".join(lead)), table, Items(items)]
 
 
 def _noise(c5, key):
@@ -139,10 +162,9 @@ def intro(ctx, verdicts, started):
             if ctx.tiny else "")
     return [Paragraph(
         f"{mode}Reproduction of Bagheri & Pöschel, *Cascade Crack in Chain of Beads*, with "
-        "the model of SPEC.md. "
-        f"Built {started:%Y-%m-%d %H:%M} UTC from the run directories under `{ctx.root}`. "
-        f"Verdicts: {verdicts}."),
-        Paragraph(summary_text(ctx)),
+        "the model of docs/model.md (the issue giver's SPEC.md). "
+        f"Built {started:%Y-%m-%d %H:%M} UTC from the run directories under `{ctx.root}`."),
+        *summary_blocks(ctx),
         Paragraph(method_text()),
         Paragraph("Every number of the claims and robustness tables carries its source "
                   "(file in data/, column, row filter, aggregation; appendix C and "

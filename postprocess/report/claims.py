@@ -111,9 +111,9 @@ def claim_dimers(file, ns, a=PAPER_DIMER_ALPHA):
         qs.append(Q(qid, f"smallest α without dimers (first fragment ≠ 2), n = {n}", "", ".3g",
                     file=file, column="alpha", agg="min",
                     query=f"n == {n} and first_fragment_length != 2"))
-    qs += [Q("C1.end_min", "smallest of these over n", "", ".3g", derived="min", of=ends),
-           Q("C1.end_max", "largest of these over n", "", ".3g", derived="max", of=ends),
-           Q("C1.end_spread", "spread of the end of the dimer regime over n", "", ".3g",
+    qs += [Q("C1.end_min", "first α without dimers, smallest over n", "", ".3g", derived="min", of=ends),
+           Q("C1.end_max", "first α without dimers, largest over n", "", ".3g", derived="max", of=ends),
+           Q("C1.end_spread", "first α without dimers, spread over n (largest − smallest)", "", ".3g",
              derived="range", of=ends)]
     tests = [Test(f"every run with α ≤ {a} has a first fragment of 2 (dimers)",
                   "C1.nondimer", "==", 0),
@@ -162,18 +162,18 @@ def claim_exponential(file, per_alpha=None, r2_min=0.95):
         return {**fit, "query": f"{fq} and {extra}" if fq else extra}
     qs = [Q("C2.a", "a of the fit L1 = a·exp(b α), one point per α (median L1 over n)", "",
             ".3f", agg="expfit_a", **fit),
-          Q("C2.b", "b of the fit", "", ".3f", agg="expfit_b", **fit),
+          Q("C2.b", "b of the fit L1 = a·exp(b α), one point per α", "", ".3f", agg="expfit_b", **fit),
           Q("C2.r2", "R² of ln L1 against α (coefficient of determination of the fit)", "",
             ".3f", agg="expfit_r2", **fit),
           Q("C2.points", "points fitted (α with L1 ≤ (n − 1)/2, clear of the cap L1 = n − 1)",
             "", ".0f", agg="count", **fit),
-          Q("C2.b_low", f"b fitted on α ≤ {split} only", "", ".3f", agg="expfit_b",
+          Q("C2.b_low", f"b of the fit on α ≤ {split} only, one point per α", "", ".3f", agg="expfit_b",
             **fitq(f"alpha_requested <= {split}")),
-          Q("C2.b_high", f"b fitted on α > {split} only", "", ".3f", agg="expfit_b",
+          Q("C2.b_high", f"b of the fit on α > {split} only, one point per α", "", ".3f", agg="expfit_b",
             **fitq(f"alpha_requested > {split}")),
-          Q("C2.b_ratio", "ratio of the two slopes (low / high)", "", ".3g",
+          Q("C2.b_ratio", f"ratio of the slopes b (α ≤ {split}) / b (α > {split})", "", ".3g",
             derived="ratio", of=["C2.b_low", "C2.b_high"]),
-          Q("C2.b_logratio", "|ln| of that ratio", "", ".3g",
+          Q("C2.b_logratio", f"|ln(b (α ≤ {split}) / b (α > {split}))|", "", ".3g",
             derived="abslogratio", of=["C2.b_low", "C2.b_high"]),
           Q("C2.agree", "fraction of α (with fitted runs of ≥ 2 n) at which every n has the "
             "same L1", "", ".3f", file=file, column="first_fragment_length", agg="all_equal",
@@ -197,7 +197,7 @@ def claim_broken_fraction(file, ns):
         qs.append(Q(qid, f"Spearman rank correlation of broken fraction with α, n = {n}", "",
                     ".3f", file=file, column="broken_fraction", agg="spearman", x="alpha",
                     query=f"n == {n}"))
-    qs += [Q("C3.rho_max", "largest (least negative) of these over n", "", ".3f",
+    qs += [Q("C3.rho_max", "Spearman ρ(α, broken fraction), largest (least negative) over n", "", ".3f",
              derived="max", of=ids),
            Q("C3.bf_first", "largest broken fraction, n = 32", "", ".3f", file=file,
              column="broken_fraction", agg="max", query="n == 32"),
@@ -222,17 +222,17 @@ def claim_front(file, n=FRONT_N, eps=FRONT_EPS_DEFAULT, alpha_min=None, tol=0.03
             file=file, column=col, agg="min", query=base),
           Q("C4.alpha_min", "α of the smallest front velocity", "", ".3g", file=file,
             column=col, agg="argmin", query=base, **{"return": "alpha"}),
-          Q("C4.offset", f"distance of that α from the paper's {PAPER_FRONT_MINIMUM}", "", ".3g",
+          Q("C4.offset", f"distance of the α of the smallest front velocity from the paper's {PAPER_FRONT_MINIMUM}", "", ".3g",
             derived="absdiff", of=["C4.alpha_min"], const=PAPER_FRONT_MINIMUM),
           Q("C4.v_low", f"largest front velocity for α ≤ {PAPER_FRONT_MINIMUM - 0.02:.2f}, "
             f"n = {n}", "m/s", ".4g", file=file, column=col, agg="max",
             query=f"n == {n} and alpha_requested <= {PAPER_FRONT_MINIMUM - 0.02:.2f}"),
-          Q("C4.rise", "rise below: that velocity / the smallest", "", ".3g", derived="ratio",
+          Q("C4.rise", f"rise below: largest front velocity for α ≤ {PAPER_FRONT_MINIMUM - 0.02:.2f} / smallest front velocity", "", ".3g", derived="ratio",
             of=["C4.v_low", "C4.vmin"]),
           Q("C4.dimer_vmin", f"smallest front velocity within the dimer regime "
             f"(first fragment 2), n = {n}", "m/s", ".4g", file=file, column=col, agg="min",
             query=f"n == {n} and first_fragment_length == 2"),
-          Q("C4.dimer_alpha_min", "its α", "", ".3g", file=file, column=col, agg="argmin",
+          Q("C4.dimer_alpha_min", "α of the smallest front velocity within the dimer regime", "", ".3g", file=file, column=col, agg="argmin",
             query=f"n == {n} and first_fragment_length == 2", **{"return": "alpha"})]
     tests = [Test(f"minimum near {PAPER_FRONT_MINIMUM}: |α_min − {PAPER_FRONT_MINIMUM}| ≤ "
                   f"{tol:g}", "C4.offset", "<=", tol),
@@ -261,6 +261,8 @@ def check_claims(file, base, ns, per_alpha=None):
 # --- C5: initial noise -------------------------------------------------------------------------
 
 THERMAL_NOISE = 1e-10       # m: thermal motion of a micro-sphere, order of magnitude
+PROJECT_TEST = "this project's test, not the paper's claim"
+PROJECT_TESTS = ("C5",)     # claims of the table that are tests of this project
 NOISE_CLAIM_N = 256         # the paper's longest chain
 
 
@@ -292,9 +294,10 @@ def claim_noise(file, amplitudes):
         tests.append(Test(f"valid at thermal noise: a noise of {a:g} m leaves the outcome to "
                           f"the cut up to n = {NOISE_CLAIM_N}", f"C5.n_ok_{key}", ">=",
                           NOISE_CLAIM_N))
-    return Claim("C5", "“validity verified for all results”: the outcome is decided by the "
-                 "cut, not by the initial state, for every n up to 256", qs, tests,
-                 figure="numerics_noise")
+    return Claim("C5", PROJECT_TEST + ": the outcome is decided by the cut, not by the "
+                 f"initial state, for every n up to {NOISE_CLAIM_N} (the paper says only "
+                 "“validity verified for all results”)", qs, tests, figure="numerics_noise",
+                 comment="this project's test, not a claim of the paper")
 
 
 # --- sensitivity of the verdicts to their thresholds --------------------------------------------

@@ -10,6 +10,7 @@ import re
 from pathlib import Path
 
 import pandas as pd
+from .. import fits
 from .. import paper_figures as pf
 
 from . import claims as rc
@@ -22,8 +23,9 @@ CAPTIONS = {
     "fig1b": "Paper fig. 1b: final configurations, n = 32, one row per α; spheres to scale, "
              "one colour per fragment.",
     "fig2": "Paper fig. 2: first fragment length against α for every n (log scale) with the "
-            "exponential fit of postprocess/fits.py (filled points fitted; open points have "
-            "L1 > (n − 1)/2 and are near the cap L1 = n − 1).",
+            "exponential fit of postprocess/fits.py (every filled point, i.e. every run with "
+            "L1 ≤ (n − 1)/2, fitted with equal weight; open points are near the cap "
+            "L1 = n − 1); C2 fits one point per α instead: see “Two fits of figure 2's data”.",
     "fig3": "Paper fig. 3: fraction of broken bridges against α for every n; dotted 1/2.",
     "fig4": "Paper fig. 4: front velocity L/t_(n−1) against α, n = 32, one curve per front "
             "threshold ε (two-sided criterion); right: zoom on α ≤ 1.35; red dotted: the "
@@ -89,6 +91,58 @@ def _tests_cell(claim):
                      for t in claim.tests)
 
 
+FIT_SPLIT = 1.5   # the α at which C2 splits its fit (claims.claim_exponential)
+
+
+def two_fits(df, c2):
+    """Figure 2's exponential fit (every run pooled, postprocess/fits.py) and C2's (one point
+    per α), side by side, split at α = 1.5 as C2 is, and why their slopes differ: a
+    Paragraph and a Table, every number computed here or by the claim."""
+    fit, fitted = fits.first_fragment_fit(df)
+    alpha = df["alpha"].to_numpy(float)
+    L = df["first_fragment_length"].to_numpy(float)
+    low = fitted & (df["alpha_requested"].to_numpy(float) <= FIT_SPLIT)
+    parts = {}
+    for key, sel in (("low", low), ("high", fitted & ~low)):
+        try:
+            parts[key] = fits.fit_exponential(alpha[sel], L[sel])
+        except ValueError:
+            parts[key] = None
+    per = df[fitted].groupby("alpha_requested")["n"].nunique()
+    n_low = float(per[per.index <= FIT_SPLIT].mean()) if (per.index <= FIT_SPLIT).any() \
+        else float("nan")
+    n_high = float(per[per.index > FIT_SPLIT].mean()) if (per.index > FIT_SPLIT).any() \
+        else float("nan")
+    v = c2.values
+
+    def b(f):
+        return "n/a" if f is None else fits.pm(f["b"], f["b_err"])
+
+    def num(key, fmt=".3f"):
+        x = v.get(key)
+        return "n/a" if x is None or not math.isfinite(x) else format(x, fmt)
+    rows = [["figure 2 (postprocess/fits.py, quoted in the README)",
+             f"{fit['n_points']} runs", "each run once: an α counts as often as it has chain "
+             "lengths fitted", b(fit), b(parts["low"]), b(parts["high"])],
+            ["claim C2", f"{num('C2.points', '.0f')} α", "each α once (the median L1 over n)",
+             num("C2.b"), num("C2.b_low"), num("C2.b_high")]]
+    table = Table(["fit of ln L1 = ln a + b α", "points", "weights", "b, all α",
+                   f"b, α ≤ {FIT_SPLIT:g}", f"b, α > {FIT_SPLIT:g}"], rows,
+                  "The two exponential fits of the first fragment length, on the same runs "
+                  "(L1 ≤ (n − 1)/2, clear of the cap L1 = n − 1); b ± its standard error")
+    text = ("**Two fits of figure 2's data.** Figure 2's fit and C2's fit the same model to "
+            "the same runs and differ only in their weights: figure 2 pools every run, so an "
+            f"α counts once per chain length fitted there ({n_low:.3g} on average for "
+            f"α ≤ {FIT_SPLIT:g}, {n_high:.3g} above, where the short chains are capped), C2 "
+            "counts every α once. Both find the same two regimes, a steep growth below "
+            f"α = {FIT_SPLIT:g} and a slower one above (table): L1 grows in steps, not along "
+            "one exponential, so the slope of a single fit over the whole range is an "
+            "average whose value depends on the weights. Neither b is the slope: figure 2's "
+            "b is the overall trend the README quotes, and C2 tests one exponential by "
+            "comparing the two regimes' slopes.")
+    return [Paragraph(text), table]
+
+
 def claims_table(claims, figs):
     rows = []
     for c in claims:
@@ -99,9 +153,13 @@ def claims_table(claims, figs):
         rows.append([f"**{c.id}** {c.claim}", _numbers_cell(c), _tests_cell(c),
                      f"**{c.verdict}**\n({sum(t.passed is True for t in c.tests)} of "
                      f"{len(c.tests)} tests pass)", where])
-    return Table(["paper's claim", "our numbers [id]", "tests (✓ pass, ✗ fail) [number op "
+    own = ", ".join(c.id for c in claims if c.id in rc.PROJECT_TESTS)
+    return Table([f"claim: the paper's, or this project's test ({own})" if own else
+                  "paper's claim", "our numbers [id]", "tests (✓ pass, ✗ fail) [number op "
                   "threshold]", "verdict", "figure"], rows,
-                 f"The paper's claims (SPEC §8) against our numbers, every outcome by the "
+                 "The paper's claims (SPEC §8)"
+                 + (f" and this project's own test {own}" if own else "")
+                 + " against our numbers, every outcome by the "
                  f"paper's end rule. Verdict rule: {rc.VERDICT_RULE}. A test is a threshold "
                  f"on a statistic (a fit's R², a rank correlation, a distance): a failed test "
                  f"says the statistic is outside its threshold, not that the paper is refuted.")
@@ -186,7 +244,8 @@ def comment(claims):
                 f"First fragment (C2): L1 is the same for every n wherever several n can be "
                 f"compared (fraction {v['C2.agree']:.3g}); one exponential describes it only "
                 f"roughly (R² = {v['C2.r2']:.3g}): it grows in steps, with a slope "
-                f"b = {v['C2.b_low']:.3g} below α = 1.5 and {v['C2.b_high']:.3g} above.")
+                f"b = {v['C2.b_low']:.3g} below α = 1.5 and {v['C2.b_high']:.3g} above "
+                "(figure 2's own fit: next paragraph).")
     return out
 
 
@@ -247,7 +306,7 @@ def end_rule_claim(file):
           Q("E.bf_settled", f"mean broken fraction for α ≥ {high}, settled", "", ".3f",
             file=file, column="settled_broken_fraction", agg="mean",
             query=f"alpha_requested >= {high}"),
-          Q("E.bf_ratio", "settled / the paper's rule", "", ".3g", derived="ratio",
+          Q("E.bf_ratio", f"mean broken fraction for α ≥ {high}, settled / the paper's rule", "", ".3g", derived="ratio",
             of=["E.bf_settled", "E.bf_paper"]),
           Q("E.as_study", "runs whose paper-rule fragments equal those of the study paper "
             "(a consistency check)", "", ".0f", file=file, column="changed", agg="count",
@@ -344,11 +403,14 @@ def build(ctx):
           "two-sided front criterion with ε = 1e-16, no re-forming bridges, the paper's end "
           "rule). α is the effective value S_r/S0 after the spacing is rounded for exact "
           "equilibrium (SPEC §2). C2 is fitted with one point per α (the median L1 over n, "
-          "data/paper_per_alpha.csv), so that α with more chain lengths do not weigh more. "
-          "C5 comes from the noise study (appendix B).")
+          "data/paper_per_alpha.csv), so that α with more chain lengths do not weigh more "
+          "(figure 2's fit weighs every run: both are compared below the table). C5 is not a "
+          "claim of the paper but this project's test of its “validity verified for all "
+          "results”, from the noise study (appendix B).")
     sec.add(claims_table(claims, figs))
     for text in comment(claims):
         sec.add(Paragraph(text))
+    sec.add(*two_fits(df, by["C2"]))
     sec.add(sensitivity_table(sens))
     sec.add(*end_blocks)
     for name in PAPER_FIGURES:

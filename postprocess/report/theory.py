@@ -117,12 +117,14 @@ def claim_front_limit(file, alpha_min=None):
             column="v_inf", agg="min", query=base),
           Q("C4inf.alpha_min", "α of the smallest n → ∞ velocity", "", ".4g", file=file,
             column="v_inf", agg="argmin", query=base, **{"return": "alpha"}),
-          Q("C4inf.offset", f"distance of that α from the paper's {rc.PAPER_FRONT_MINIMUM}",
+          Q("C4inf.offset", f"distance of the α of the smallest n → ∞ velocity from the paper's "
+            f"{rc.PAPER_FRONT_MINIMUM}",
             "", ".3g", derived="absdiff", of=["C4inf.alpha_min"],
             const=rc.PAPER_FRONT_MINIMUM),
           Q("C4inf.v_low", f"largest n → ∞ velocity for α ≤ {lo:.2f}", "m/s", ".4g",
             file=file, column="v_inf", agg="max", query=f"alpha_requested <= {lo:.2f}"),
-          Q("C4inf.rise", "rise below: that velocity / the smallest", "", ".3g",
+          Q("C4inf.rise", f"rise below: largest n → ∞ velocity for α ≤ {lo:.2f} / smallest "
+            "n → ∞ velocity", "", ".3g",
             derived="ratio", of=["C4inf.v_low", "C4inf.vmin"])]
     tests = [Test(f"minimum near {rc.PAPER_FRONT_MINIMUM}: |α_min − "
                   f"{rc.PAPER_FRONT_MINIMUM}| ≤ 0.03", "C4inf.offset", "<=", 0.03),
@@ -152,8 +154,8 @@ def claim_regimes(file, cross_file, n_cross):
             column="ratio", agg="max", query="regime == 'pulled'"),
           Q("LT.alpha_c", f"α_c of the pushed → pulled switch, n = {n_cross}", "", ".4f",
             file=cross_file, column="alpha_c", agg="first", query=sw),
-          Q("LT.alpha_c_err", "its half-width", "", ".2g", file=cross_file,
-            column="alpha_c_err", agg="first", query=sw),
+          Q("LT.alpha_c_err", f"half-width of the interval of α_c, n = {n_cross}", "", ".2g",
+            file=cross_file, column="alpha_c_err", agg="first", query=sw),
           Q("LT.dimer_end", f"last α with dimers (first fragment 2), n = {n_cross}", "", ".4g",
             file=cross_file, column="dimer_alpha_max", agg="first", query=sw),
           Q("LT.switch_vs_dimers", "distance of the switch from the last dimer α", "", ".3g",
