@@ -9,7 +9,6 @@ Prints RESULT-JSON: what each name resolved to, sys.path, the bridge force.
 """
 import inspect
 import json
-import math
 import sys
 from pathlib import Path
 
