@@ -190,3 +190,32 @@ def test_the_other_yade_chains_write_the_same_files(tmp_path, command):
     final = pd.read_csv(out / "final.csv")
     _, pdata, _, _, _ = read_vtp(out / "vtk" / read_pvd(out / "vtk" / "chain-spheres.pvd")[-1][1])
     assert pdata["fragment"].tolist() == final["fragment"].tolist()
+
+
+@pytest.mark.yade
+def test_the_wet_agglomerates_vtk_files_match_its_own_logs(tmp_path):
+    """wet_agglomerate.py --vtk-every: the bridges of a frame are the engine's (volumes as
+    its formed events said), the clusters are the fragments its bridges.csv counts."""
+    out = tmp_path / "agg"
+    script = str(ROOT / "yade-scripts" / "examples" / "wet_agglomerate.py")
+    proc = run_cmd(["yade", "-n", "-x", script, "--steps", "201", "--stats-every", "100",
+                    "--vtk-every", "100", "--out", str(out)], timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    frames = read_pvd(out / "vtk" / "bridges.pvd")
+    assert [f for _, f in frames] == [f"bridges-{k:09d}.vtp" for k in (0, 100, 200)]
+    events = pd.read_csv(out / "events.csv", float_precision="round_trip")
+    formed = events[events["kind"] == "formed"].drop_duplicates(["id1", "id2"], keep="last")
+    volume = {(a, b): v for a, b, v in zip(formed["id1"], formed["id2"], formed["volume_m3"])}
+    stats = pd.read_csv(out / "bridges.csv").set_index("step")
+    for _, name in frames:
+        _, _, cdata, _, lines = read_vtp(out / "vtk" / name)
+        step = int(name.split("-")[1].split(".")[0])
+        assert len(lines) == stats.loc[step, "bridges"]
+        assert [volume[(a, b)] for a, b in zip(cdata["id1"], cdata["id2"])] == \
+            cdata["volume"].tolist()
+        _, pdata, _, _, _ = read_vtp(out / "vtk" / name.replace("bridges", "spheres"))
+        assert pdata["cluster"].max() + 1 == stats.loc[step, "fragments"]
+    bad = run_cmd(["yade", "-n", "-x", script, "--vtk-every", "-1", "--out",
+                   str(tmp_path / "bad")], timeout=120)
+    assert bad.returncode == 2 and "error: --vtk-every: got -1" in bad.stderr
+    assert not (tmp_path / "bad").exists()
