@@ -15,7 +15,8 @@ DOC = layout.ROOT / "docs" / "model.md"
 SPEC = layout.ROOT.parent / "shared" / "SPEC.md"   # the issue giver's, outside the checkout
 HEADING = re.compile(r"^## (\d+)\. (.+)$", re.M)
 # "SPEC §7", "SPEC.md section 7", "SPEC.md, section 4", "SPEC.md sections 2, 6, 7", "SPEC.md §5"
-REFERENCE = re.compile(r"SPEC(?:\.md)?,?\s+(?:§|sections?\s+)(\d+(?:(?:,\s*|\s+and\s+)\d+)*)")
+REFERENCE = re.compile(r"(?:SPEC(?:\.md)?|docs/model\.md),?\s+(?:§|sections?\s+)"
+                       r"(\d+(?:(?:,\s*|\s+and\s+)\d+)*)")
 
 
 def _sections(text):
@@ -57,8 +58,8 @@ def test_every_spec_reference_names_a_section_of_the_model_doc():
 def test_the_reference_pattern_finds_the_forms_in_use():
     found = [m.group(1) for m in REFERENCE.finditer(
         "SPEC §7; SPEC.md section 10, SPEC.md, section 4; SPEC.md sections 2, 6, 7 and "
-        "SPEC.md §5; SPEC.md sections 7\nand 8")]
-    assert found == ["7", "10", "4", "2, 6, 7", "5", "7\nand 8"]
+        "SPEC.md §5; SPEC.md sections 7\nand 8; docs/model.md §3")]
+    assert found == ["7", "10", "4", "2, 6, 7", "5", "7\nand 8", "3"]
 
 
 def test_the_numbers_quoted_are_the_codes():

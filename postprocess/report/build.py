@@ -162,7 +162,7 @@ def intro(ctx, verdicts, started):
             if ctx.tiny else "")
     return [Paragraph(
         f"{mode}Reproduction of Bagheri & Pöschel, *Cascade Crack in Chain of Beads*, with "
-        "the model of docs/model.md (the issue giver's SPEC.md). "
+        "the model of docs/model.md (numbered as the issue giver's specification). "
         f"Built {started:%Y-%m-%d %H:%M} UTC from the run directories under `{ctx.root}`."),
         *summary_blocks(ctx),
         Paragraph(method_text()),
