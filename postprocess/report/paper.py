@@ -130,16 +130,27 @@ def two_fits(df, c2):
                    f"b, α ≤ {FIT_SPLIT:g}", f"b, α > {FIT_SPLIT:g}"], rows,
                   "The two exponential fits of the first fragment length, on the same runs "
                   "(L1 ≤ (n − 1)/2, clear of the cap L1 = n − 1); b ± its standard error")
-    text = ("**Two fits of figure 2's data.** Figure 2's fit and C2's fit the same model to "
-            "the same runs and differ only in their weights: figure 2 pools every run, so an "
-            f"α counts once per chain length fitted there ({n_low:.3g} on average for "
-            f"α ≤ {FIT_SPLIT:g}, {n_high:.3g} above, where the short chains are capped), C2 "
-            "counts every α once. Both find the same two regimes, a steep growth below "
-            f"α = {FIT_SPLIT:g} and a slower one above (table): L1 grows in steps, not along "
-            "one exponential, so the slope of a single fit over the whole range is an "
-            "average whose value depends on the weights. Neither b is the slope: figure 2's "
-            "b is the overall trend the README quotes, and C2 tests one exponential by "
-            "comparing the two regimes' slopes.")
+    def count(x):
+        return "n/a" if not math.isfinite(x) else f"{x:.3g}"
+    text = ("**Two fits of figure 2's data.** The fit of figure 2 and that of C2 apply the "
+            "same model to the same runs and differ only in their weights: figure 2 pools "
+            "every run, so an α counts once per chain length fitted there "
+            f"({count(n_low)} on average for α ≤ {FIT_SPLIT:g}, {count(n_high)} above, where "
+            "the short chains are capped), C2 counts every α once.")
+    slopes = [(parts["low"] or {}).get("b"), (parts["high"] or {}).get("b"),
+              v.get("C2.b_low"), v.get("C2.b_high")]
+    if all(x is not None and math.isfinite(x) for x in slopes):
+        steeper = slopes[0] > slopes[1] and slopes[2] > slopes[3]
+        text += (" Both find " + ("a steeper growth below α = " if steeper else
+                                  "different slopes below and above α = ")
+                 + f"{FIT_SPLIT:g} than above (table): L1 grows in steps, not along one "
+                 "exponential, so the slope of a single fit over the whole range is an "
+                 "average whose value depends on the weights. Neither b is the slope: figure "
+                 "2's b is the overall trend the README quotes, and C2 tests one exponential "
+                 "by comparing the slopes of the two ranges.")
+    else:
+        text += (f" These runs do not cover both sides of α = {FIT_SPLIT:g} (n/a in the "
+                 "table), so the two ranges cannot be compared here.")
     return [Paragraph(text), table]
 
 
