@@ -16,6 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+import layout  # noqa: E402  (the checkout, for paths shown relative to it)
 from . import fits  # noqa: E402
 from model import fragments  # noqa: E402
 from sweeps import grids  # noqa: E402
@@ -568,7 +569,11 @@ def _halves_text(fit):
 
 def captions(made, fit, instant, results, s):
     """captions.md for the figures `made` from the table `results` with the Settings `s`."""
-    lines = [f"# Figures of the sweep results {results}", ""]
+    try:   # relative to the checkout: the same captions.md from every clone
+        shown = Path(results).resolve().relative_to(layout.ROOT)
+    except ValueError:
+        shown = results
+    lines = [f"# Figures of the sweep results {shown}", ""]
     if "fig1b" in made:
         lines += ["**fig1b_final_configurations**: final configurations for n = "
                   f"{s.n}, one row per α, spheres to scale and coloured by fragment.", ""]

@@ -4,8 +4,10 @@ each succeeds and the tracked tree stays clean (`git status --porcelain` empty).
 The commands are the lines of the README's code blocks that start with a program
 (make, yade, yade-batch, /usr/bin/python3); VARIANTS maps each one, as written, to
 the tiny commands that stand for it (a README command without a variant fails the
-first test, so a new command gets one). The fast subset runs by default; all of
-them: the test marked slow (several minutes: numba compiles the kernels anew in
+first test, so a new command gets one). `make paper` and `make figures` exist to
+rewrite committed files (results/paper.csv, figures/): those may change (their bytes
+are not reproducible: wall_time_s, version, the movie's encoding), nothing else. The
+fast subset runs by default; all of them: the test marked slow (several minutes: numba compiles the kernels anew in
 the clone, whose cache is its own).
 """
 import os
@@ -44,12 +46,14 @@ def readme_commands(text):
     return out
 
 
-def step(*argv, gui=False, timeout=600, then_printed=False, fast=False):
+def step(*argv, gui=False, timeout=600, then_printed=False, fast=False, writes=()):
     """One tiny command. then_printed: also run the command it prints on its last line
     (make batch-table prints the yade-batch command); gui: run under Xvfb on a pty and
-    leave YADE's prompt once the run is written; fast: part of the default run."""
+    leave YADE's prompt once the run is written; fast: part of the default run; writes:
+    the committed files the command exists to rewrite (README, "Committed tables are
+    written only by their targets"): they may change, nothing else may."""
     return {"argv": list(argv), "gui": gui, "timeout": timeout, "then_printed": then_printed,
-            "fast": fast}
+            "fast": fast, "writes": tuple(writes)}
 
 
 ENGINES = ("yade", "yade-mindlin", "fast", "yade-native", "liggghts", "liggghts-easo")
@@ -91,8 +95,9 @@ VARIANTS = {
     "make theory": [step("make", "theory", "ARGS=--tiny")],
     "/usr/bin/python3 postprocess/front_theory.py --alpha 2": [
         step("/usr/bin/python3", "postprocess/front_theory.py", "--alpha", "2", fast=True)],
-    "make paper": [step("make", "paper", timeout=1800)],
-    "make figures": [step("make", "figures")],
+    "make paper": [step("make", "paper", timeout=3600, writes=("results/paper.csv",
+                                                                "figures/"))],
+    "make figures": [step("make", "figures", timeout=1800, writes=("figures/",))],
     "make report": [step("make", "report", "ARGS=--tiny")],
     "make report-check": [step("make", "report-check")],
 }
@@ -175,9 +180,16 @@ def _run(spec, repo):
         assert batch.returncode == 0, batch.stdout[-3000:] + batch.stderr[-3000:]
 
 
-def _status(repo):
-    return subprocess.run(["git", "status", "--porcelain"], cwd=repo, capture_output=True,
-                          text=True, check=True).stdout
+def _status(repo, writes=()):
+    """`git status --porcelain` without the files `writes` allows (which are restored)."""
+    lines = subprocess.run(["git", "status", "--porcelain"], cwd=repo, capture_output=True,
+                           text=True, check=True).stdout.splitlines()
+    allowed = [ln for ln in lines if ln.startswith(" M ") and ln[3:].startswith(writes)] \
+        if writes else []
+    if allowed:
+        subprocess.run(["git", "checkout", "--", *[ln[3:] for ln in allowed]], cwd=repo,
+                       check=True)
+    return "\n".join(ln for ln in lines if ln not in allowed)
 
 
 def test_the_fast_readme_commands_leave_the_tree_clean(tmp_path):
@@ -194,4 +206,5 @@ def test_every_readme_command_runs_and_leaves_the_tree_clean(tmp_path):
     for command in readme_commands((ROOT / "README.md").read_text()):
         for spec in VARIANTS[command]:
             _run(spec, repo)
-            assert _status(repo) == "", f"{command} ({spec['argv']}) changed the tree"
+            assert _status(repo, spec["writes"]) == "", \
+                f"{command} ({spec['argv']}) changed the tree"
