@@ -139,7 +139,7 @@ def outcome_blocks(ctx, num):
         rows.append([cs[0].id.split("[")[0], *[f"**{c.verdict}**" for c in cs]])
     keys = (("C1.end_min", "first α without dimers"), ("C2.b", "b of L1 = a·exp(b α)"),
             ("C3.bf_last", "smallest broken fraction"), ("C4.vmin", "smallest front velocity"),
-            ("C4.alpha_min", "its α"))
+            ("C4.alpha_min", "α of the smallest front velocity"))
     for qid, what in keys:
         cid = int(qid[1]) - 1
         rows.append([f"{what} [{qid}]", *[sets[lab][cid].quantity(qid).text()
