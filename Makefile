@@ -15,7 +15,7 @@ APT_PKGS := yade python3-numpy python3-scipy python3-pandas python3-matplotlib \
 ENTRY   := $(PY) make_entry.py
 VARS    := ENGINE N ALPHA OUT ARGS SWEEP ALPHAS NS GRID EXECUTOR DASK_SCHEDULER DASK_FILE \
            DASK_WORKERS JOBS SWEEP_ROOT SWEEP_RESULTS THETA DIR
-$(foreach v,$(VARS),$(eval override export $(v) := $$(value $(v))))
+$(foreach v,$(VARS),$(if $(filter undefined,$(origin $(v))),,$(eval override export $(v) := $$(value $(v)))))
 
 .PHONY: help deps liggghts-bagheri liggghts-agreement test test-quick test-all run chain sweep aggregate batch-table paper \
         figures crosscheck report report-check bench clean gui-check theory \

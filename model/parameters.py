@@ -98,8 +98,7 @@ class RunSpec:
 
     @functools.cached_property
     def derived(self):
-        from . import engines
-        return engines.engine(self.engine).derive(self.params)
+        return derive(self.params)
 
 
 def flag(name):

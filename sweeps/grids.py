@@ -88,7 +88,7 @@ def build_points(name, engine, axes, fixed, root=RUNS_ROOT):
             continue
         seen.add(run_dir)
         spec = parameters.RunSpec(engine, p, dataclasses.replace(o, out=str(run_dir)))
-        parameters.check_work(p, spec.derived, o.max_work)  # derives: a bad dt fails now
+        parameters.check_work(p, record.derive(p), o.max_work)  # derives: a bad dt fails now
         out.append(spec)
     return out
 

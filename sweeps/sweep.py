@@ -120,9 +120,9 @@ def main(argv):
                     help="local processes, or a Dask distributed cluster")
     ap.add_argument("--scheduler", default=os.environ.get("DASK_SCHEDULER"),
                     help="Dask scheduler: tcp://host:8786 or a scheduler file (or $DASK_SCHEDULER)")
-    ap.add_argument("--root", default=os.environ.get("SWEEP_ROOT", str(grids.RUNS_ROOT)),
+    ap.add_argument("--root", default=os.environ.get("SWEEP_ROOT") or str(grids.RUNS_ROOT),
                     help="directory holding the sweeps' run directories (or $SWEEP_ROOT)")
-    ap.add_argument("--results", default=os.environ.get("SWEEP_RESULTS", str(layout.RESULTS)),
+    ap.add_argument("--results", default=os.environ.get("SWEEP_RESULTS") or str(layout.RESULTS),
                     help="directory for the aggregate NAME.csv (or $SWEEP_RESULTS)")
     ap.add_argument("--table", default=None, help="with 'table': output path")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -21,6 +21,7 @@ import time
 import pytest
 
 from conftest import ROOT
+from model import engines as engine_records
 
 PROGRAMS = ("make", "yade", "yade-batch", "/usr/bin/python3")
 GUI_DONE = b"gui: run written to"
@@ -56,7 +57,7 @@ def step(*argv, gui=False, timeout=600, then_printed=False, fast=False, writes=(
             "fast": fast, "writes": tuple(writes)}
 
 
-ENGINES = ("yade", "yade-mindlin", "fast", "yade-native", "liggghts", "liggghts-easo")
+ENGINES = tuple(engine_records.ENGINES)  # every engine of the registry
 VARIANTS = {
     "make run": [step("make", "run", "ARGS=--n 5 --alpha 2")],
     # the whole suite inside itself: make's dry run checks the recipe (CI runs the real one)
@@ -68,12 +69,23 @@ VARIANTS = {
              gui=True)],
     "/usr/bin/python3 fast_engine/fast_chain.py --alpha 1.5 --n 32": [
         step("/usr/bin/python3", "fast_engine/fast_chain.py", "--alpha", "2", "--n", "5")],
-    "/usr/bin/python3 yade-scripts/liggghts_chain.py --alpha 1.5 --n 32": [
-        step("/usr/bin/python3", "yade-scripts/liggghts_chain.py", "--alpha", "2", "--n", "5")],
-    "make chain ENGINE=yade|yade-mindlin|fast|yade-native|liggghts|liggghts-easo N=32 "
-    "ALPHA=1.5 OUT=runs/x ARGS=\"--theta-deg 20\"": [
-        step("make", "chain", f"ENGINE={e}", "N=5", "ALPHA=2", "OUT=runs/x",
+    "/usr/bin/python3 liggghts/liggghts_chain.py --liggghts-model bagheri --alpha 1.5 --n 32": [
+        step("/usr/bin/python3", "liggghts/liggghts_chain.py", "--liggghts-model", "bagheri",
+             "--alpha", "2", "--n", "5")],
+    "/usr/bin/python3 liggghts/liggghts_chain.py --alpha 1.5 --n 32": [
+        step("/usr/bin/python3", "liggghts/liggghts_chain.py", "--alpha", "2", "--n", "5")],
+    "make chain ENGINE=yade|yade-mindlin|yade-capillarity|fast|yade-native|liggghts|"
+    "liggghts-easo|liggghts-bagheri N=32 ALPHA=1.5 OUT=runs/x ARGS=\"--theta-deg 20\"": [
+        # yade-capillarity holds the paper's bridge only for alpha > 2.04 (its record says why)
+        step("make", "chain", f"ENGINE={e}", "N=5",
+             "ALPHA=3" if e == "yade-capillarity" else "ALPHA=2", "OUT=runs/x",
              "ARGS=--theta-deg 20") for e in ENGINES],
+    "make liggghts-bagheri": [step("make", "liggghts-bagheri", fast=True)],
+    "yade -n -x yade-scripts/chain.py --contact yade-capillarity --n 32 --alpha 3": [
+        step("yade", "-n", "-x", "yade-scripts/chain.py", "--contact", "yade-capillarity",
+             "--n", "5", "--alpha", "3")],
+    "make capillarity-bench": [step("make", "capillarity-bench",
+                                    "ARGS=--ns 100 --reps 1 --steps-per-n 20000")],
     "yade -n -x yade-scripts/chain.py --contact yade-mindlin --n 32 --alpha 1.5": [
         step("yade", "-n", "-x", "yade-scripts/chain.py", "--contact", "yade-mindlin",
              "--n", "5", "--alpha", "2")],
